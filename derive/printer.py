@@ -1,0 +1,162 @@
+"""Print SymPy expressions as Python source that builds CasADi expressions.
+
+Like SymPy's own printers, this is a table of the functions it knows plus a few overrides;
+anything else raises instead of printing code that would be wrong. Common subexpressions are
+shared with ``sympy.cse`` so the generated code stays readable and cheap.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+#: SymPy function -> the CasADi function that evaluates it.
+KNOWN_FUNCTIONS = {
+    "sin": "ca.sin",
+    "cos": "ca.cos",
+    "tan": "ca.tan",
+    "atan2": "ca.atan2",
+    "sqrt": "ca.sqrt",
+    "Abs": "ca.fabs",
+}
+
+
+class CasadiPrinter(PythonCodePrinter):
+    """Prints arithmetic, rationals and KNOWN_FUNCTIONS; raises on anything else."""
+
+    def _print_Function(self, expr):
+        name = type(expr).__name__
+        if name not in KNOWN_FUNCTIONS:
+            raise NotImplementedError(f"no CasADi translation for {name}")
+        return f"{KNOWN_FUNCTIONS[name]}({', '.join(self._print(a) for a in expr.args)})"
+
+    _print_sin = _print_cos = _print_tan = _print_atan2 = _print_Abs = _print_Function
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.args
+        if exp == sp.Rational(1, 2):
+            return f"ca.sqrt({self._print(base)})"
+        if exp.is_Integer and 1 < exp <= 3:
+            b = self.parenthesize(base, sp.printing.precedence.PRECEDENCE["Pow"])
+            return "*".join([b] * int(exp))
+        if exp.is_Integer:
+            return f"{self.parenthesize(base, sp.printing.precedence.PRECEDENCE['Pow'])}**{exp}"
+        raise NotImplementedError(f"no CasADi translation for the power {expr}")
+
+    def _print_Piecewise(self, expr):
+        raise NotImplementedError("Piecewise is not supported by this printer")
+
+    def _print_Pi(self, expr):
+        return "ca.pi"
+
+    def _print_Rational(self, expr):
+        return f"({expr.p}/{expr.q})"
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Symbol(self, expr):
+        return expr.name
+
+
+_PRINTER = CasadiPrinter()
+
+
+def pycode(expr: sp.Expr) -> str:
+    return _PRINTER.doprint(expr)
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    """One CasADi function to generate.
+
+    ``inputs`` are (name, symbols, doc) with the symbols of that input vector in order;
+    ``preamble`` binds derived symbols (e.g. ``c6 = ca.cos(q[0])``) from the inputs;
+    ``outputs`` are (name, sympy Matrix, doc).
+    """
+
+    name: str
+    doc: str
+    inputs: tuple[tuple[str, tuple[sp.Symbol, ...], str], ...]
+    preamble: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    outputs: tuple[tuple[str, sp.Matrix, str], ...]
+
+    def validate(self):
+        if not self.name.isidentifier():
+            raise ValueError(f"function name {self.name!r} is not an identifier")
+        names = [n for n, _, _ in self.inputs] + [n for n, _, _ in self.outputs]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{self.name}: input/output names are not unique: {names}")
+        known = {s for _, syms, _ in self.inputs for s in syms} | {s for s, _ in self.preamble}
+        for _, syms, _ in self.inputs:
+            if len(set(syms)) != len(syms):
+                raise ValueError(f"{self.name}: repeated input symbol")
+        for oname, mat, _ in self.outputs:
+            free = set().union(*(e.free_symbols for e in mat)) if mat.shape[0] else set()
+            unknown = free - known
+            if unknown:
+                raise ValueError(f"{self.name}.{oname} uses symbols that are not inputs: "
+                                 f"{sorted(map(str, unknown))}")
+
+
+def emit_function(spec: FunctionSpec) -> str:
+    """Python source of ``def build_<name>() -> ca.Function`` for one spec."""
+    spec.validate()
+    lines = [f"def build_{spec.name}():", f'    """{spec.doc}', ""]
+    for iname, syms, idoc in spec.inputs:
+        lines.append(f"    Input ``{iname}`` ({len(syms)}): {idoc}")
+    for oname, mat, odoc in spec.outputs:
+        lines.append(f"    Output ``{oname}`` ({mat.shape[0]}×{mat.shape[1]}): {odoc}")
+    lines.append('    """')
+    for iname, syms, _ in spec.inputs:
+        lines.append(f'    {iname} = ca.SX.sym("{iname}", {len(syms)})')
+        for k, s in enumerate(syms):
+            lines.append(f"    {s.name} = {iname}[{k}]")
+    for sym, expr in spec.preamble:
+        lines.append(f"    {sym.name} = {pycode(expr)}")
+    flat = [e for _, mat, _ in spec.outputs for e in mat.T]  # column-major like CasADi
+    used = {s.name for s in set().union(*(e.free_symbols for e in flat))} if flat else set()
+    replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), order="canonical")
+    ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
+    lines.append(f"    # {len(replacements)} common subexpressions, {ops} operations")
+    for sym, expr in replacements:
+        lines.append(f"    {sym.name} = {pycode(expr)}")
+    k = 0
+    outs = []
+    for oname, mat, _ in spec.outputs:
+        n = mat.shape[0] * mat.shape[1]
+        elems = reduced[k:k + n]
+        k += n
+        body = ", ".join(pycode(e) for e in elems)
+        lines.append(f"    {oname} = ca.reshape(ca.vertcat({body}), {mat.shape[0]}, "
+                     f"{mat.shape[1]})")
+        outs.append(oname)
+    del used
+    in_names = [n for n, _, _ in spec.inputs]
+    lines.append(f'    return ca.Function("{spec.name}", [{", ".join(in_names)}], '
+                 f'[{", ".join(outs)}], {in_names!r}, {outs!r})')
+    return "\n".join(lines) + "\n"
+
+
+def fingerprint(*parts: str) -> str:
+    """A short, stable hash of the derivation's inputs, for generated headers."""
+    h = hashlib.sha256()
+    for p in parts:
+        h.update(p.encode())
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
+def module_header(generator: str, inputs: str, fingerprint_: str, doc: str) -> str:
+    return (
+        f'"""{doc}\n\n'
+        f"Generated by {generator} from {inputs} (inputs fingerprint {fingerprint_}).\n"
+        "Do NOT modify by hand: run ``python -m derive`` to regenerate; "
+        "``python -m derive --check`` verifies it is up to date.\n"
+        '"""\n'
+        "# ruff: noqa\n"
+        "import casadi as ca\n"
+    )

@@ -1,0 +1,139 @@
+"""Forward kinematics: every joint frame, the fingertip and its 3×n position Jacobian.
+
+Emits ``generated/fk.py`` (CasADi builders, symbolic in the joint angles and in the model
+parameters: segment lengths and base pose) and ``generated/fk_latex.json`` (closed forms).
+"""
+
+from __future__ import annotations
+
+import json
+
+import sympy as sp
+
+from derive import symbolic as sy
+from derive.printer import FunctionSpec, emit_function, fingerprint, module_header
+from handsym.model import FINGER_NAMES, FINGERS
+
+NAME = "forward kinematics"
+
+
+def structure_fingerprint() -> str:
+    """Hash of everything in the model that the derivation depends on (not the numbers)."""
+    return fingerprint(*(repr(FINGERS[f]) for f in FINGER_NAMES))
+
+
+def _nested_frames(finger: str) -> list[sp.Matrix]:
+    """wrist_T_k as plain (unexpanded) products: cheaper to evaluate than expanded sums."""
+    frames = [sy.base_matrix(finger)]
+    for A in sy.link_matrices(finger):
+        frames.append(frames[-1] * A)
+    return frames
+
+
+def _inputs(fs: sy.FingerSymbols):
+    chain = fs.chain
+    return (
+        ("q", fs.q, f"joint angles {', '.join(chain.joints)} (rad)"),
+        ("p", fs.params, f"model parameters {', '.join(chain.parameters)} (mm, rad)"),
+    )
+
+
+def _preamble(fs: sy.FingerSymbols):
+    sub = fs.trig_substitutions()
+    return tuple((sym, sub[sym]) for sym in fs.c + fs.s + (fs.c_yaw, fs.s_yaw))
+
+
+def _jacobian_of(p: sp.Matrix, fs: sy.FingerSymbols) -> sp.Matrix:
+    n = fs.chain.n_joints
+    return sp.Matrix(3, n, lambda i, k: -fs.s[k] * sp.diff(p[i], fs.c[k])
+                     + fs.c[k] * sp.diff(p[i], fs.s[k]))
+
+
+def finger_specs(finger: str) -> list[FunctionSpec]:
+    fs = sy.finger_symbols(finger)
+    frames = _nested_frames(finger)
+    tip = frames[-1][:3, 3]
+    jac = _jacobian_of(tip, fs)
+    inputs, pre = _inputs(fs), _preamble(fs)
+    n = fs.chain.n_joints
+    return [
+        FunctionSpec(f"{finger}_fingertip", f"Fingertip position of the {finger}, wrist frame.",
+                     inputs, pre, (("fingertip", tip, "position, wrist frame (mm)"),)),
+        FunctionSpec(f"{finger}_jacobian",
+                     f"Fingertip position and its Jacobian for the {finger}, wrist frame.",
+                     inputs, pre, (("fingertip", tip, "position, wrist frame (mm)"),
+                                   ("jacobian", jac, "d fingertip / d q (mm/rad)"))),
+        FunctionSpec(f"{finger}_frames",
+                     f"Every frame of the {finger}: base, after each joint, fingertip.",
+                     inputs, pre,
+                     (("frames", sp.Matrix.hstack(*frames),
+                       f"[wrist_T_base, wrist_T_1, ..., wrist_T_{n}] side by side, "
+                       "each 4×4 (mm)"),)),
+    ]
+
+
+def hand_spec() -> FunctionSpec:
+    qs, ps, pre, tips = [], [], [], []
+    for f in FINGER_NAMES:
+        fs = sy.finger_symbols(f)
+        qs += fs.q
+        ps += fs.params
+        pre += _preamble(fs)
+        tips.append(_nested_frames(f)[-1][:3, 3])
+    return FunctionSpec(
+        "hand_fingertips", "All five fingertips, wrist frame.",
+        (("q", tuple(qs), "the 25 joint angles q1..q25 (rad)"),
+         ("p", tuple(ps), "the five fingers' parameter vectors, thumb..small (mm, rad)")),
+        tuple(pre), (("fingertips", sp.Matrix.hstack(*tips),
+                      "columns thumb, index, middle, ring, small (mm)"),))
+
+
+def thesis_symbol_names(fs: sy.FingerSymbols) -> dict:
+    """LaTeX names in the thesis's notation: l_II-2 (index proximal), q_7, ..."""
+    # Thesis numbering of segments: the thumb's are 1..3, the fingers' metacarpal is 1, etc.
+    numbers = {"metacarpal": 1, "proximal": 2, "middle": 3,
+               "distal": 3 if fs.chain.name == "thumb" else 4}
+    names = {sym: rf"\ell_{{{fs.chain.roman}-{numbers[seg]}}}" for seg, sym in fs.lengths.items()}
+    names.update({q: f"q_{{{q.name[1:]}}}" for q in fs.q})
+    return names
+
+
+def latex_forms() -> dict:
+    """Closed forms of each fingertip in its base frame, as LaTeX (grouped by length)."""
+    out = {}
+    for f in FINGER_NAMES:
+        fs = sy.finger_symbols(f)
+        tip = sy.fingertip_local(f)
+        names = thesis_symbol_names(fs)
+        rows = []
+        for e in tip:
+            grouped = sp.collect(sp.expand(e), list(fs.lengths.values()), evaluate=False)
+            terms = []
+            for length in fs.lengths.values():
+                if length in grouped:
+                    coeff = sp.factor_terms(sy.to_trig(grouped[length], fs))
+                    terms.append(length * sp.trigsimp(coeff))
+            rows.append(sp.latex(sp.Add(*terms), order="none", symbol_names=names))
+        out[f] = {"frame": "finger base frame", "x": rows[0], "y": rows[1], "z": rows[2]}
+    return out
+
+
+def files(progress=print) -> dict[str, str]:
+    fp = structure_fingerprint()
+    parts = [module_header("derive.steps.fk", "handsym.model.FINGERS", fp,
+                           "Forward kinematics of the five fingers: CasADi function builders.")]
+    names = []
+    for f in FINGER_NAMES:
+        progress(f"  {f}: D-H product, fingertip, Jacobian, frames")
+        for spec in finger_specs(f):
+            parts.append("\n\n" + emit_function(spec))
+            names.append(spec.name)
+    progress("  whole hand: fingertips")
+    spec = hand_spec()
+    parts.append("\n\n" + emit_function(spec))
+    names.append(spec.name)
+    parts.append(f"\n\nFUNCTIONS = {tuple(names)!r}\n")
+    progress("  LaTeX of the closed-form fingertips")
+    latex = {"generator": "derive.steps.fk", "inputs_fingerprint": fp, "fingertips": latex_forms()}
+    return {"fk.py": "".join(parts),
+            "fk_latex.json": json.dumps(latex, indent=1, sort_keys=True) + "\n"}

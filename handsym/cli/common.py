@@ -1,0 +1,65 @@
+"""Options and parsing shared by the subcommands."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from handsym.model import JOINT_NAMES, N_JOINTS, PRESETS, SIDES
+
+
+def add_hand_arguments(p) -> None:
+    g = p.add_argument_group("hand")
+    g.add_argument("--hl", type=float, default=None, help="hand length, mm (default 190)")
+    g.add_argument("--hb", type=float, default=None, help="hand breadth, mm (default 90)")
+    g.add_argument("--side", choices=SIDES, default="right", help="default: right")
+    g.add_argument("--preset", choices=tuple(PRESETS), default="thesis", help="default: thesis")
+
+
+def hand_from_args(args):
+    from handsym.hand import Hand
+
+    return Hand(args.hl, args.hb, preset=args.preset, side=args.side)
+
+
+def add_posture_argument(p) -> None:
+    p.add_argument(
+        "angles", nargs="*", metavar="ANGLE",
+        help="joint angles in degrees: either all 25 values in q1..q25 order, or any number of "
+             "NAME=DEG with a joint name (e.g. index_pip_flex=45) or the thesis symbol "
+             "(e.g. q8=45); unnamed joints keep the neutral posture (Table 3.3)")
+
+
+def parse_posture(tokens, neutral: np.ndarray) -> np.ndarray:
+    """25 angles (rad) from CLI tokens in degrees (see :func:`add_posture_argument`)."""
+    q = np.array(neutral, dtype=float)
+    if not tokens:
+        return q
+    if all("=" not in t for t in tokens):
+        if len(tokens) != N_JOINTS:
+            raise ValueError(f"give all {N_JOINTS} angles in degrees (got {len(tokens)}), "
+                             "or NAME=DEG pairs")
+        return np.radians([_degrees(t, f"angle {k + 1}") for k, t in enumerate(tokens)])
+    for t in tokens:
+        name, sep, value = t.partition("=")
+        if not sep:
+            raise ValueError(f"cannot mix positional angles with NAME=DEG pairs: {t!r}")
+        if name in JOINT_NAMES:
+            k = JOINT_NAMES.index(name)
+        elif name[:1] == "q" and name[1:].isdigit() and 1 <= int(name[1:]) <= N_JOINTS:
+            k = int(name[1:]) - 1
+        else:
+            raise ValueError(f"unknown joint {name!r}; valid: q1..q25 or {', '.join(JOINT_NAMES)}")
+        q[k] = math.radians(_degrees(value, name))
+    return q
+
+
+def _degrees(text: str, what: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"{what}: {text!r} is not a number of degrees") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what}: angle must be finite, got {text!r}")
+    return v

@@ -1,0 +1,36 @@
+"""Draw the hand skeleton in a posture: dorsal and lateral views, joints marked, axes in mm.
+
+Example:
+  handsym plot-posture hand.png --hl 200 index_mcp_flex=60 index_pip_flex=80
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from handsym.cli.common import (
+    add_hand_arguments,
+    add_posture_argument,
+    hand_from_args,
+    parse_posture,
+)
+
+NAME = "plot-posture"
+HELP = "draw the hand skeleton (PNG/PDF/SVG by the file's extension)"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("output", type=Path, help="image file to write, e.g. hand.png")
+    add_hand_arguments(p)
+    add_posture_argument(p)
+
+
+def run(args) -> int:
+    from handsym.plotting import plot_posture
+
+    hand = hand_from_args(args)
+    q = parse_posture(args.angles, hand.neutral_posture)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    plot_posture(hand, q, args.output)
+    print(f"wrote {args.output}")
+    return 0
