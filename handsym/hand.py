@@ -308,6 +308,13 @@ class Hand:
         Q = np.clip(Q, self.joint_limits[:, 0], self.joint_limits[:, 1])
         return Q[0] if single else Q
 
+    # ---- inverse kinematics (handsym.ik) ---------------------------------------------------
+
+    # ---- workspace (handsym.workspace) ----------------------------------------------------
+
+    # ---- export (handsym.export) ----------------------------------------------------------
+
+    # ---- sampling ---------------------------------------------------------------------------
     def random_postures(self, n: int, rng=None) -> np.ndarray:
         """(n, 25) postures drawn uniformly within the joint limits."""
         rng = np.random.default_rng(rng)
