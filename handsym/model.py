@@ -358,7 +358,8 @@ THESIS = Preset(
         # Ring and small chains contain their metacarpals: O4, O5 at the CMC, so that the MCP
         # lands at the Buchholz distance 0.421 HL / 0.414 HL along the ray.
         "ring": BaseFormula(0.421, 14.0, -14.0, "metacarpal",
-                            "Appendix A, gamma_4 = 14 deg; " + _BUCHHOLZ + ", minus the metacarpal"),
+                            "Appendix A, gamma_4 = 14 deg; " + _BUCHHOLZ
+                            + ", minus the metacarpal"),
         "small": BaseFormula(0.414, 25.0, -25.0, "metacarpal",
                              "Appendix A, gamma_5 = 25 deg; " + _BUCHHOLZ
                              + ", minus the metacarpal"),

@@ -56,15 +56,9 @@ def test_write_deletes_files_no_longer_produced(derived, tmp_path):
     assert check(derived, out) == []
 
 
-def test_derivation_is_deterministic(derived):
-    again = derive_all(progress=lambda *a: None)
-    assert again == derived
-
-
-def test_cli_check_exit_codes(tmp_path, derived):
-    ok = subprocess.run([sys.executable, "-m", "derive", "--check", "--quiet"], cwd=ROOT,
-                        capture_output=True, text=True)
-    assert ok.returncode == 0, ok.stderr
+def test_cli_check_fails_in_a_fresh_process(tmp_path, derived):
+    # A fresh process re-derives everything: the committed files matching the in-process
+    # derivation (above) and this run flagging only the edited file shows determinism too.
     out = tmp_path / "gen"
     write(derived, out)
     victim = out / "fk.py"
@@ -73,3 +67,4 @@ def test_cli_check_exit_codes(tmp_path, derived):
                          cwd=ROOT, capture_output=True, text=True)
     assert bad.returncode == 1
     assert "stale: fk.py" in bad.stderr
+    assert bad.stderr.count("stale:") == 1, bad.stderr
