@@ -1,0 +1,580 @@
+"""Workspace (thesis Chapter 4): sub-Jacobian minors, their factors and every singular set.
+
+For each finger the C(n, 3) determinants of the 3×3 sub-Jacobians of the fingertip position are
+computed in sparse polynomial arithmetic over (s_i, c_i, segment lengths) and reduced modulo
+``s_i**2 + c_i**2 - 1`` (a Gröbner basis, so the normal form is unique), then factored into
+irreducible factors. A minor is independent of the joints up to and including its first column
+(rotating the whole chain about that axis turns every column alike), so each minor is written in
+the frame of its last column, where it is smallest.
+
+Singular sets (Section 4.3), per finger:
+
+* Type I: no joint at a limit and rank Φq < 3: every minor vanishes;
+* Type II: 1 ≤ k ≤ n - 3 joints at a limit and the Jacobian of the other columns rank-deficient;
+* Type III: n - 2 joints at a limit, two free: C(n, 2) · 2**(n - 2) sets.
+
+Types I/II are solved from the factors, branch by branch: a factor in one joint gives that
+joint's roots within its range (exactly where they are 0, ±π/2, π; else in closed form in the
+lengths); a factor linear in (cos q_a, sin q_a) solves q_a = atan2(B, A) ± acos(-C/√(A²+B²)) as
+a function of the other joints. Whether a root or a factor in lengths only is feasible is decided
+with the default hand of the thesis preset (ratios of lengths, so HL does not matter).
+
+Emits ``generated/workspace.py`` (one CasADi builder per set with a solved joint: free angles,
+fixed angles, parameters -> joint vector and fingertip) and ``generated/workspace_sets.json``
+(the factored minors and every set record).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from derive import symbolic as sy
+from derive.printer import FunctionSpec, emit_function, fingerprint, module_header
+from handsym.model import FINGER_NAMES, FINGERS, JOINTS, HandModel
+
+NAME = "workspace singular sets"
+
+_TOL = 1e-9
+
+#: the fingers whose minors are also written as LaTeX (the notebook shows them)
+_LATEX_FINGERS = ("thumb", "index")
+
+#: irreducible factors by (number of generators, monomials): fingers of the same structure
+#: (index/middle, ring/small) share them.
+_FACTOR_CACHE: dict = {}
+
+
+# ---- minors in sparse polynomial arithmetic ------------------------------------------------
+
+@dataclass
+class FingerRing:
+    fs: sy.FingerSymbols
+    R: object
+    s: tuple
+    c: tuple
+    ident: list
+    links: list
+
+
+def finger_ring(finger: str) -> FingerRing:
+    fs = sy.finger_symbols(finger)
+    # lex with every s before every c: the leading term of s_i**2 + c_i**2 - 1 is s_i**2.
+    gens = list(fs.s) + list(fs.c) + [fs.lengths[s] for s in fs.chain.segments]
+    R, *_ = sp.xring(gens, sp.ZZ, sp.lex)
+    links = [[[R(sp.expand(a[r, k])) for k in range(4)] for r in range(4)]
+             for a in sy.link_matrices(finger)]
+    s = tuple(R(x) for x in fs.s)
+    c = tuple(R(x) for x in fs.c)
+    ident = [si**2 + ci**2 - 1 for si, ci in zip(s, c)]
+    return FingerRing(fs, R, s, c, ident, links)
+
+
+def _mul(X, Y):
+    return [[sum((X[i][k] * Y[k][j] for k in range(4)), X[0][0].ring.zero) for j in range(4)]
+            for i in range(4)]
+
+
+def _inv(a):
+    Rt = [[a[j][i] for j in range(3)] for i in range(3)]
+    t = [-(Rt[i][0] * a[0][3] + Rt[i][1] * a[1][3] + Rt[i][2] * a[2][3]) for i in range(3)]
+    z, o = a[0][0].ring.zero, a[0][0].ring.one
+    return [Rt[0] + [t[0]], Rt[1] + [t[1]], Rt[2] + [t[2]], [z, z, z, o]]
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def minor(fr: FingerRing, cols: tuple[int, int, int]):
+    """det of the Jacobian columns ``cols`` (0-based, ascending), reduced mod s² + c² = 1.
+
+    Column k is z_k × (p - o_k) with z_k, o_k the axis and origin of joint k; all three are
+    written in the frame of the last column's joint (a rotation does not change the det).
+    """
+    ref = cols[2]
+    eye = [[fr.R.one if r == k else fr.R.zero for k in range(4)] for r in range(4)]
+
+    def rel(m):  # frame of joint ref -> frame before joint m (m = n: the fingertip frame)
+        T = eye
+        if m >= ref:
+            for a in fr.links[ref:m]:
+                T = _mul(T, a)
+        else:
+            for a in reversed(fr.links[m:ref]):
+                T = _mul(T, _inv(a))
+        return T
+
+    P = [rel(len(fr.links))[r][3] for r in range(3)]
+    cs = []
+    for m in cols:
+        T = rel(m)
+        cs.append(_cross([T[r][2] for r in range(3)], [P[r] - T[r][3] for r in range(3)]))
+    bc = _cross(cs[1], cs[2])
+    d = cs[0][0] * bc[0] + cs[0][1] * bc[1] + cs[0][2] * bc[2]
+    return d.rem(fr.ident)
+
+
+# ---- numbers used to decide feasibility -----------------------------------------------------
+
+def _default_numbers(finger: str, fs: sy.FingerSymbols) -> dict:
+    model = HandModel.from_anthropometry()
+    return {fs.lengths[s]: model.segment_lengths[finger][s] for s in fs.chain.segments}
+
+
+def _limits(finger: str) -> list[tuple[float, float]]:
+    return [(JOINTS[j].lower, JOINTS[j].upper) for j in FINGERS[finger].joint_indices]
+
+
+def _wrap(q: float) -> float:
+    return (q + math.pi) % (2 * math.pi) - math.pi
+
+
+# ---- solving the factors --------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Root:
+    """q_v = value (exact SymPy expression in the lengths); exact_cs when cos/sin are integers."""
+
+    joint: int
+    value: sp.Expr
+    exact_cs: tuple | None
+
+
+@dataclass
+class Branch:
+    fixed_limits: dict  # joint -> "lower"/"upper"
+    fixed_roots: dict = field(default_factory=dict)  # joint -> sympy value
+    solved: list = field(default_factory=list)  # (joint, sympy Poly factor expr, branch sign)
+    notes: list = field(default_factory=list)
+
+
+class Solver:
+    """Type I/II sets of one finger from its factored minors."""
+
+    def __init__(self, finger: str, fr: FingerRing, minors: dict):
+        self.finger = finger
+        self.fr = fr
+        self.fs = fr.fs
+        self.n = len(fr.s)
+        self.minors = minors
+        self.lims = _limits(finger)
+        self.nums = _default_numbers(finger, fr.fs)
+        self.rng = np.random.default_rng(0)
+        self.sets: dict = {}
+        self.unsupported: list = []
+        self._factor_cache: dict = {}
+        self._lambda_cache: dict = {}
+        self._args = tuple(fr.fs.c) + tuple(fr.fs.s) + tuple(self.nums)
+
+    # -- helpers. A polynomial of the solver is a tuple of irreducible factors (or None for 0).
+    def vars_of(self, p, free=None) -> list[int]:
+        """The joints (among ``free``, default all) that p (a factor or product) depends on."""
+        ks = range(self.n) if free is None else free
+        gs = p if isinstance(p, tuple) else (p,)
+        return [k for k in ks if any(g.degree(self.fr.s[k]) > 0 or g.degree(self.fr.c[k]) > 0
+                                     for g in gs)]
+
+    def factors(self, p) -> tuple:
+        """Irreducible factors of the PolyElement p (integer content dropped), cached."""
+        key = (len(self.fr.R.gens), frozenset(p.items()))
+        if key not in _FACTOR_CACHE:
+            _, fl = p.factor_list()
+            _FACTOR_CACHE[key] = tuple(dict(g) for g, _ in fl)
+        return tuple(self.fr.R.from_dict(g) for g in _FACTOR_CACHE[key])
+
+    def numeric(self, expr: sp.Expr, values: dict) -> float:
+        """expr at the default lengths and the joint values ``values`` {c_k/s_k symbol: x}."""
+        key = expr
+        if key not in self._lambda_cache:
+            self._lambda_cache[key] = sp.lambdify(self._args, expr, "math")
+        vec = [values.get(a, self.nums.get(a, math.nan)) for a in self._args]
+        try:
+            return float(self._lambda_cache[key](*vec))
+        except (ValueError, ZeroDivisionError):
+            return math.nan
+
+    def numeric_poly(self, g, values: dict) -> float:
+        """The PolyElement g at the default lengths and ``values`` (cached compiled form)."""
+        if g not in self._lambda_cache:
+            self._lambda_cache[g] = sp.lambdify(self._args, g.as_expr(), "math")
+        vec = [values.get(a, self.nums.get(a, math.nan)) for a in self._args]
+        return float(self._lambda_cache[g](*vec))
+
+    def numeric_prod(self, prod, values: dict) -> float:
+        out = 1.0
+        for g in prod:
+            out *= self.numeric_poly(g, values)
+        return out
+
+    def joint_value_symbols(self, values_q: dict) -> dict:
+        out = {}
+        for k, v in values_q.items():
+            out[self.fs.c[k]] = math.cos(v)
+            out[self.fs.s[k]] = math.sin(v)
+        return out
+
+    def limit_value(self, k: int, which: str) -> float:
+        return self.lims[k][0 if which == "lower" else 1]
+
+    def substitute_exact(self, prod, k: int, cs):
+        """The product with cos q_k, sin q_k = cs (integers); None when it becomes 0."""
+        if prod is None:
+            return None
+        out = []
+        for g in prod:
+            h = g.subs([(self.fr.c[k], cs[0]), (self.fr.s[k], cs[1])])
+            if h == 0:
+                return None
+            if h == g:
+                out.append(g)
+            elif not h.is_ground:
+                out.extend(self.factors(h))
+        return tuple(out)
+
+    # -- one-joint factors
+    def roots_in_range(self, f, k: int, fixed_q: dict) -> list[Root] | None:
+        """Roots of the one-joint factor f(q_k) within the range; None when not closed form."""
+        fs = self.fs
+        e = f.as_expr()
+        poly = sp.Poly(e, fs.c[k], fs.s[k])
+        if poly.total_degree() > 1:
+            return None
+        A = poly.coeff_monomial(fs.c[k])
+        B = poly.coeff_monomial(fs.s[k])
+        C = poly.coeff_monomial(1)
+        r = sp.sqrt(A**2 + B**2)
+        phi = sp.atan2(B, A)
+        w = -C / r
+        vals = self.joint_value_symbols(fixed_q)
+        wn = self.numeric(w, vals)
+        if abs(wn) > 1 + _TOL:
+            return []
+        out = []
+        for sign in (1, -1):
+            val = phi + sign * sp.acos(w)
+            vn = _wrap(self.numeric(val, vals))
+            lo, hi = self.lims[k]
+            if lo - _TOL <= vn <= hi + _TOL:
+                val = sp.nsimplify(val) if val.is_number else val
+                cs = None
+                if val.is_number:
+                    # exact multiples of pi/2 substitute integers into the polynomials
+                    for m in (0, 1, -1, 2):
+                        if abs(vn - m * math.pi / 2) < 1e-12:
+                            val = sp.Integer(0) if m == 0 else m * sp.pi / 2
+                            cs = (round(math.cos(vn)), round(math.sin(vn)))
+                if all(abs(_wrap(self.numeric(x.value, vals)) - vn) > 1e-9 for x in out):
+                    out.append(Root(k, val, cs))
+        return out
+
+    # -- vanishing tests on a solved relation, by sampling (deterministic seed)
+    def solved_samples(self, f, a: int, free: list[int], fixed_q: dict, m: int = 12):
+        fs = self.fs
+        poly = sp.Poly(f.as_expr(), fs.c[a], fs.s[a])
+        A, B, C = (poly.coeff_monomial(fs.c[a]), poly.coeff_monomial(fs.s[a]),
+                   poly.coeff_monomial(1))
+        pts = []
+        others = [k for k in free if k != a]
+        for _ in range(200):
+            if len(pts) >= m:
+                break
+            qv = {k: self.rng.uniform(*self.lims[k]) for k in others}
+            vals = self.joint_value_symbols({**fixed_q, **qv})
+            An, Bn, Cn = (self.numeric(x, vals) for x in (A, B, C))
+            r = math.hypot(An, Bn)
+            if r < 1e-12 or abs(Cn) > r:
+                continue
+            for sign in (1, -1):
+                qa = math.atan2(Bn, An) + sign * math.acos(-Cn / r)
+                pts.append({**qv, a: _wrap(qa)})
+        return pts
+
+    def vanishes_on(self, prod, samples, fixed_q) -> bool:
+        scale = sum(self.nums.values()) ** 3  # minors are cubic in the lengths (mm^3)
+        for q in samples:
+            v = self.numeric_prod(prod, self.joint_value_symbols({**fixed_q, **q}))
+            if not abs(v) <= 1e-9 * scale:
+                return False
+        return True
+
+    # -- the recursion
+    def run_case(self, fixed_limits: dict):
+        """All rank-deficient sets with ``fixed_limits`` {joint: "lower"/"upper"}."""
+        free = [k for k in range(self.n) if k not in fixed_limits]
+        polys = []
+        for cols, prod in self.minors.items():
+            if set(cols) <= set(free):
+                q = prod
+                for k, which in fixed_limits.items():
+                    if abs(self.limit_value(k, which)) < 1e-15:
+                        q = self.substitute_exact(q, k, (1, 0))
+                polys.append(q)
+        fixed_q = {k: self.limit_value(k, w) for k, w in fixed_limits.items()}
+        self.recurse(polys, free, fixed_q, Branch(dict(fixed_limits)))
+
+    def is_zero(self, prod, fixed_q, free) -> bool:
+        if prod is None:
+            return True
+        vals = self.joint_value_symbols(fixed_q)
+        return any(not self.vars_of(g, free) and abs(self.numeric_poly(g, vals)) < 1e-9
+                   for g in prod)
+
+    def recurse(self, polys, free, fixed_q, br: Branch, pending=None, depth=0):
+        polys = [p for p in polys if not self.is_zero(p, fixed_q, free)]
+        if pending is not None:
+            f, a = pending
+            samples = self.solved_samples(f, a, free, fixed_q)
+            if not samples:
+                return  # the relation has no real solution within the ranges
+            polys = [p for p in polys if not self.vanishes_on(p, samples, fixed_q)]
+        if not polys:
+            self.emit(free, fixed_q, br, pending)
+            return
+        if depth > 6:
+            self.unsupported.append((self.finger, dict(br.fixed_limits), "depth"))
+            return
+        polys.sort(key=lambda p: (len(self.vars_of(p, free)), sum(len(g) for g in p)))
+        M = polys[0]
+        for f in M:
+            V = self.vars_of(f, free)
+            if not V:
+                if abs(self.numeric_poly(f, self.joint_value_symbols(fixed_q))) < 1e-9:
+                    self.recurse(polys[1:], free, fixed_q, br, pending, depth + 1)
+                continue
+            if len(V) == 1:
+                k = V[0]
+                roots = self.roots_in_range(f, k, fixed_q)
+                if roots is None:
+                    self.unsupported.append((self.finger, dict(br.fixed_limits), str(f)))
+                    continue
+                for root in roots:
+                    nb = Branch(dict(br.fixed_limits), {**br.fixed_roots, k: root.value},
+                                list(br.solved), list(br.notes))
+                    nfixed = {**fixed_q, k: _wrap(self.numeric(
+                        root.value, self.joint_value_symbols(fixed_q)))}
+                    nfree = [j for j in free if j != k]
+                    if root.exact_cs is not None:
+                        npolys = [self.substitute_exact(p, k, root.exact_cs) for p in polys]
+                        npend = pending
+                        if pending is not None:
+                            g = pending[0].subs([(self.fr.c[k], root.exact_cs[0]),
+                                                 (self.fr.s[k], root.exact_cs[1])])
+                            npend = (g, pending[1])
+                    else:  # parametric root: decide the rest numerically
+                        vals = self.joint_value_symbols(nfixed)
+                        if all(abs(self.numeric_prod(p, vals)) < 1e-6 for p in polys
+                               if not set(self.vars_of(p, free)) - {k}):
+                            npolys = [p for p in polys if set(self.vars_of(p, free)) - {k}]
+                            if npolys:
+                                self.unsupported.append(
+                                    (self.finger, dict(br.fixed_limits), f"root {root.value}"))
+                                continue
+                        else:
+                            continue
+                        npend = pending
+                    self.recurse(npolys, nfree, nfixed, nb, npend, depth + 1)
+                continue
+            if pending is not None:
+                self.unsupported.append((self.finger, dict(br.fixed_limits),
+                                         "two solved joints"))
+                continue
+            a = self.solvable_joint(f, V)
+            if a is None:
+                self.unsupported.append((self.finger, dict(br.fixed_limits), str(f)))
+                continue
+            self.recurse(polys[1:], free, fixed_q, br, (f, a), depth + 1)
+
+    def solvable_joint(self, f, V):
+        """The joint (latest in the chain) in which f is linear in (cos, sin)."""
+        for a in sorted(V, reverse=True):
+            ic, is_ = self.fr.R.gens.index(self.fr.c[a]), self.fr.R.gens.index(self.fr.s[a])
+            if all(m[ic] + m[is_] <= 1 for m in f.monoms()):
+                return a
+        return None
+
+    def emit(self, free, fixed_q, br: Branch, pending):
+        solved = None
+        if pending is not None:
+            f, a = pending
+            free = [k for k in free if k != a]
+            solved = (a, f)
+        key = (tuple(sorted(br.fixed_limits.items())),
+               tuple(sorted((k, str(v)) for k, v in br.fixed_roots.items())),
+               None if solved is None else (solved[0], str(solved[1].as_expr())))
+        if key not in self.sets:
+            self.sets[key] = (list(free), dict(br.fixed_limits), dict(br.fixed_roots), solved,
+                              dict(fixed_q))
+
+
+# ---- records and generated code -------------------------------------------------------------
+
+def _joint_name(finger: str, k: int) -> str:
+    return FINGERS[finger].joints[k]
+
+
+def _solved_spec(finger: str, idx: int, free: list[int], fixed: list[int], a: int, f):
+    """CasADi builder: (u = two free angles, qf = the fixed angles, p) -> both roots q_a."""
+    fs = sy.finger_symbols(finger)
+    u = tuple(fs.q[k] for k in free)
+    qf = tuple(fs.q[k] for k in fixed)
+    poly = sp.Poly(f.as_expr(), fs.c[a], fs.s[a])
+    A, B, C = (poly.coeff_monomial(fs.c[a]), poly.coeff_monomial(fs.s[a]), poly.coeff_monomial(1))
+    r = sp.Symbol("r", real=True)
+    w = sp.Symbol("w", real=True)
+    phi = sp.Symbol("phi", real=True)
+    acos = sp.Symbol("acos_w", real=True)
+    used = set(f.as_expr().free_symbols)
+    pre = [(fs.c[k], sp.cos(fs.q[k])) for k in free + fixed if fs.c[k] in used]
+    pre += [(fs.s[k], sp.sin(fs.q[k])) for k in free + fixed if fs.s[k] in used]
+    # A cos q_a + B sin q_a + C = 0  <=>  cos(q_a - phi) = -C / r, phi = atan2(B, A)
+    pre += [(r, sp.sqrt(A**2 + B**2)), (w, -C / r), (phi, sp.atan2(B, A)),
+            (acos, sp.atan2(sp.sqrt(1 - w**2), w))]
+    name = f"{finger}_solved_{idx}"
+    jn = FINGERS[finger].joints
+    return FunctionSpec(
+        name, f"{jn[a]} on a singular set of the {finger}: both roots of "
+              f"A cos q + B sin q + C = 0 (NaN where there is none).",
+        (("u", u, "the two free joint angles " + ", ".join(jn[k] for k in free) + " (rad)"),
+         ("qf", qf, "the fixed joint angles " + ", ".join(jn[k] for k in fixed) + " (rad)"),
+         ("p", fs.params, f"model parameters {', '.join(fs.chain.parameters)} (mm, rad)")),
+        tuple(pre),
+        (("q_solved", sp.Matrix([phi + acos, phi - acos]),
+          f"the two roots for {jn[a]} (rad, not wrapped)"),))
+
+
+def _fmt_value(v: sp.Expr) -> str:
+    return sp.sstr(v)
+
+
+def finger_sets(finger: str, progress=print):
+    fr = finger_ring(finger)
+    fs = fr.fs
+    n = len(fr.s)
+    minors = {}
+    factored = []
+    for cols in itertools.combinations(range(n), 3):
+        d = minor(fr, cols)
+        if d == 0:
+            fac = (0, [])
+            minors[cols] = None
+        else:
+            key = ("minor", len(fr.R.gens), frozenset(d.items()))
+            if key not in _FACTOR_CACHE:
+                coeff, fl = d.factor_list()
+                _FACTOR_CACHE[key] = (coeff, [(dict(g), m) for g, m in fl])
+            coeff, fl = _FACTOR_CACHE[key]
+            fl = [(fr.R.from_dict(g), m) for g, m in fl]
+            fac = (coeff, fl)
+            minors[cols] = tuple(g for g, _ in fl if not g.is_ground)
+        factored.append({
+            "columns": [fs.q[k].name for k in cols],
+            "constant": str(fac[0]),
+            "factors": [sp.sstr(g.as_expr()) for g, _ in fac[1]],
+            "multiplicities": [int(m) for _, m in fac[1]],
+            "latex": (sp.latex(sp.Mul(sp.Integer(fac[0]), *[
+                sy.to_trig(g.as_expr(), fs) ** m for g, m in fac[1]]))
+                if finger in _LATEX_FINGERS else None),
+        })
+    progress(f"  {finger}: {len(minors)} minors factored")
+    solver = Solver(finger, fr, minors)
+    for k in range(0, n - 2):
+        for L in itertools.combinations(range(n), k):
+            for combo in itertools.product(("lower", "upper"), repeat=k):
+                solver.run_case(dict(zip(L, combo)))
+    records, specs, spec_index, seen, relations = [], [], {}, set(), {}
+    lims = _limits(finger)
+    neutral = [JOINTS[j].neutral for j in FINGERS[finger].joint_indices]
+    for key in sorted(solver.sets, key=lambda k: (len(solver.sets[k][1]), str(k))):
+        free, fl, roots, solved, fixed_q = solver.sets[key]
+        rec = {"type": 1 if not fl else 2, "fixed": {}, "solved": None, "notes": []}
+        for k, which in sorted(fl.items()):
+            rec["fixed"][_joint_name(finger, k)] = {
+                "value": lims[k][0 if which == "lower" else 1], "kind": f"{which} limit"}
+        for k, v in sorted(roots.items()):
+            vn = fixed_q[k]
+            rec["fixed"][_joint_name(finger, k)] = {"value": vn, "kind": "root",
+                                                   "expression": _fmt_value(v)}
+            lo, hi = lims[k]
+            if abs(vn - lo) < 1e-9 or abs(vn - hi) < 1e-9:
+                rec["notes"].append(f"{_joint_name(finger, k)} = {math.degrees(vn):g} deg "
+                                    "lies on its limit")
+        free = list(free)
+        while len(free) > 2:
+            # rank-deficient for every value of this joint too: keep the slice at neutral
+            k = free.pop(0)
+            rec["fixed"][_joint_name(finger, k)] = {"value": neutral[k], "kind": "slice"}
+            rec["notes"].append(f"3-dimensional in joint space: the slice at "
+                                f"{_joint_name(finger, k)} = {math.degrees(neutral[k]):g} deg")
+        rec["free"] = [_joint_name(finger, k) for k in free]
+        rec["free_ranges"] = [list(lims[k]) for k in free]
+        ident = (tuple(sorted((j, round(v["value"], 12)) for j, v in rec["fixed"].items())),
+                 None if solved is None else (solved[0], str(solved[1].as_expr())))
+        if ident in seen:
+            continue
+        seen.add(ident)
+        if solved is None:
+            records.append(rec)
+            continue
+        a, f = solved
+        fixed_idx = [k for k in range(n) if k not in free and k != a]
+        skey = (a, tuple(free), tuple(fixed_idx), frozenset(f.items()))
+        if skey not in spec_index:
+            spec_index[skey] = _solved_spec(finger, len(specs), free, fixed_idx, a, f)
+            specs.append(spec_index[skey])
+        spec = spec_index[skey]
+        if spec.name not in relations:
+            relations[spec.name] = {"joint": _joint_name(finger, a),
+                                    "free": rec["free"],
+                                    "fixed_order": [_joint_name(finger, k) for k in fixed_idx],
+                                    "equation": sp.sstr(f.as_expr()) + " = 0"}
+        for branch in (0, 1):
+            records.append(dict(rec, notes=list(rec["notes"]), solved={
+                "joint": _joint_name(finger, a), "branch": branch, "function": spec.name}))
+    # Type III: every choice of the two free joints, the others at either limit.
+    for free in itertools.combinations(range(n), 2):
+        others = [k for k in range(n) if k not in free]
+        for combo in itertools.product(("lower", "upper"), repeat=len(others)):
+            records.append({
+                "type": 3,
+                "fixed": {_joint_name(finger, k): {"value": lims[k][0 if w == "lower" else 1],
+                                                   "kind": f"{w} limit"}
+                          for k, w in zip(others, combo)},
+                "solved": None,
+                "free": [_joint_name(finger, k) for k in free],
+                "free_ranges": [list(lims[k]) for k in free],
+                "notes": [],
+            })
+    counts = {t: sum(r["type"] == t for r in records) for t in (1, 2, 3)}
+    progress(f"  {finger}: {counts[1]} Type I, {counts[2]} Type II, {counts[3]} Type III sets"
+             + (f"; {len(solver.unsupported)} branches not in closed form"
+                if solver.unsupported else ""))
+    return factored, records, specs, relations, sorted({str(u) for u in solver.unsupported})
+
+
+def structure_fingerprint() -> str:
+    return fingerprint(*(repr(FINGERS[f]) for f in FINGER_NAMES),
+                       repr([(j.lower, j.upper) for j in JOINTS]))
+
+
+def files(progress=print) -> dict[str, str]:
+    fp = structure_fingerprint()
+    parts = [module_header("derive.steps.workspace", "handsym.model.FINGERS and JOINTS", fp,
+                           "Workspace singular sets with a solved joint: CasADi builders.")]
+    names = []
+    data = {"generator": "derive.steps.workspace", "inputs_fingerprint": fp, "fingers": {}}
+    for f in FINGER_NAMES:
+        factored, records, specs, relations, unsupported = finger_sets(f, progress)
+        for spec in specs:
+            parts.append("\n\n" + emit_function(spec))
+            names.append(spec.name)
+        data["fingers"][f] = {"minors": factored, "sets": records, "relations": relations,
+                              "not_closed_form": unsupported}
+    parts.append(f"\n\nFUNCTIONS = {tuple(names)!r}\n")
+    return {"workspace.py": "".join(parts),
+            "workspace_sets.json": json.dumps(data, indent=1, sort_keys=True) + "\n"}
