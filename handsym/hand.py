@@ -311,6 +311,28 @@ class Hand:
     # ---- inverse kinematics (handsym.ik) ---------------------------------------------------
 
     # ---- workspace (handsym.workspace) ----------------------------------------------------
+    def workspace(self, finger: str):
+        """The :class:`~handsym.workspace.Workspace` of ``finger``: singular sets, surfaces,
+        envelope and reachability (thesis Chapter 4). Cached per hand and finger."""
+        from handsym.workspace import Workspace
+
+        check_name("finger", finger, FINGER_NAMES)
+        cache = self.__dict__.setdefault("_workspaces", {})
+        if finger not in cache:
+            cache[finger] = Workspace(self, finger)
+        return cache[finger]
+
+    def reachable(self, finger: str, point, tol: float = 1e-3):
+        """Can ``finger``'s tip reach ``point`` (mm, wrist frame)? ``(bool, distance_mm)``.
+
+        ``point`` of shape (3,) gives a bool and a float; (N, 3) gives two (N,) arrays. The
+        distance is 0 inside the workspace, else the distance to the closest reachable point
+        (joint-limited least-distance solve, see :meth:`Workspace.reachable`).
+        """
+        r = self.workspace(finger).reachable(point, tol=tol)
+        if np.ndim(point) == 1:
+            return bool(r.reachable[0]), float(r.distance[0])
+        return r.reachable, r.distance
 
     # ---- export (handsym.export) ----------------------------------------------------------
 

@@ -1,0 +1,499 @@
+"""Workspace of one finger (thesis Chapter 4): singular sets, their surfaces, envelope, reach.
+
+The singular sets come from the derivation (``derive/steps/workspace.py`` ->
+``generated/workspace_sets.json``): Type I (rank Φq < 3, no joint at a limit), Type II (some
+joints at limits, the other columns rank-deficient; a joint may be *solved* as a function of the
+two free ones, by a generated CasADi function) and Type III (n - 2 joints at limits).
+
+Surfaces are evaluated in batches without a per-point call of the forward kinematics: the
+fingertip is multilinear in (cos q_k, sin q_k, 1) of every joint, so on a set with free joints
+(u1, u2) (and a solved joint q_a) it is ``sum phi(u1)_a phi(u2)_b [phi(q_a)_c] K_abc`` with
+3×3(×3) coefficient vectors K found from 9 (27) evaluations of the generated forward kinematics
+at the angles 0, π/2, π. A 64×64 mesh is then one small tensor contraction.
+
+The envelope (:meth:`Workspace.boundary`) keeps the surface points at which a first-order test
+finds one normal direction blocked (every joint at a limit can only move the fingertip to the
+other side) and whose patch passes the perturbation test of the Abdel-Malek group: stepped off
+along that normal, the point is not reachable.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import json
+import math
+from dataclasses import dataclass
+from functools import cache
+from types import MappingProxyType
+
+import numpy as np
+
+from handsym import _functions
+from handsym.model import FINGER_NAMES, FINGERS, check_name
+
+#: rows: phi = (cos, sin, 1) at the angles 0, pi/2, pi (invertible)
+_ANGLES = np.array([0.0, math.pi / 2, math.pi])
+_BASIS = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0], [-1.0, 0.0, 1.0]])
+_BASIS_INV = np.linalg.inv(_BASIS)
+WHICH = ("boundary", "all")
+TYPE_COLOURS = {1: "tab:red", 2: "tab:orange", 3: "tab:blue"}
+
+
+@cache
+def _data() -> dict:
+    try:
+        text = importlib.resources.files("handsym._generated").joinpath(
+            "workspace_sets.json").read_text()
+    except (ModuleNotFoundError, FileNotFoundError) as exc:
+        raise RuntimeError("generated/workspace_sets.json is missing: run `python -m derive` "
+                           "and reinstall handsym") from exc
+    return json.loads(text)
+
+
+def minors(finger: str) -> tuple[dict, ...]:
+    """The factored 3×3 minors of the finger's position Jacobian, as derived (strings)."""
+    check_name("finger", finger, FINGER_NAMES)
+    return tuple(_data()["fingers"][finger]["minors"])
+
+
+def relations(finger: str) -> MappingProxyType:
+    """{generated function name: the relation it solves} for the finger's solved joints."""
+    check_name("finger", finger, FINGER_NAMES)
+    return MappingProxyType(_data()["fingers"][finger]["relations"])
+
+
+@dataclass(frozen=True)
+class SingularSet:
+    """One singular set of a finger (thesis Section 4.3); angles in rad.
+
+    ``fixed``: {joint: value} for every joint held constant: at a limit, at a root of a factor
+    of the minors, or (``fixed_kind`` "slice") at its neutral value when the set is
+    3-dimensional in joint space. ``free``: the two joints that parameterise the surface, over
+    ``free_ranges``. ``solved``: the joint that is a function of the free ones (or None), found
+    by the generated function ``solved_function`` (root ``branch`` 0 or 1).
+    """
+
+    index: int
+    finger: str
+    type: int
+    fixed: MappingProxyType
+    fixed_kind: MappingProxyType
+    free: tuple[str, str]
+    free_ranges: tuple[tuple[float, float], tuple[float, float]]
+    solved: str | None
+    solved_function: str | None
+    branch: int | None
+    notes: tuple[str, ...]
+
+    @property
+    def limits(self) -> dict:
+        """{joint: "lower"/"upper"} of the joints held at a limit."""
+        return {j: k.split()[0] for j, k in self.fixed_kind.items() if k.endswith("limit")}
+
+    def __str__(self) -> str:
+        parts = []
+        for j, v in self.fixed.items():
+            kind = self.fixed_kind[j]
+            tag = {"lower limit": "min", "upper limit": "max"}.get(kind, kind)
+            parts.append(f"{j} = {math.degrees(v):.4g}° ({tag})")
+        s = f"#{self.index} Type {'I' * self.type}: " + ", ".join(parts)
+        if self.solved:
+            s += f"; {self.solved} solved (root {self.branch})"
+        return s + f"; free {self.free[0]}, {self.free[1]}"
+
+
+def _sets_of(finger: str) -> tuple[SingularSet, ...]:
+    out = []
+    for i, r in enumerate(_data()["fingers"][finger]["sets"]):
+        solved = r["solved"] or {}
+        out.append(SingularSet(
+            i, finger, int(r["type"]),
+            MappingProxyType({j: float(v["value"]) for j, v in r["fixed"].items()}),
+            MappingProxyType({j: v["kind"] for j, v in r["fixed"].items()}),
+            tuple(r["free"]), tuple(tuple(x) for x in r["free_ranges"]),
+            solved.get("joint"), solved.get("function"), solved.get("branch"),
+            tuple(r["notes"])))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class BoundaryPatch:
+    """The part of singular set ``set_index`` on the workspace envelope.
+
+    ``points``: (n, n, 3) mm, NaN where the surface is not on the envelope (or not within the
+    joint limits). ``outward``: (n, n, 3) unit normals pointing out of the workspace.
+    """
+
+    set_index: int
+    type: int
+    points: np.ndarray
+    outward: np.ndarray
+
+
+@dataclass(frozen=True)
+class Reach:
+    """Result of :meth:`Workspace.reachable` for N points."""
+
+    reachable: np.ndarray  #: (N,) bool
+    distance: np.ndarray  #: (N,) mm to the closest reachable point (0 inside)
+    q: np.ndarray  #: (N, n) the finger's joint angles of that closest point (rad)
+
+
+class Workspace:
+    """Singular sets and surfaces of one finger of ``hand`` (built by ``hand.workspace``)."""
+
+    def __init__(self, hand, finger: str):
+        check_name("finger", finger, FINGER_NAMES)
+        self._hand = hand
+        self.finger = finger
+        chain = FINGERS[finger]
+        self.joints = chain.joints
+        self._n = chain.n_joints
+        self._lims = np.asarray(hand.joint_limits)[list(chain.joint_indices)]
+        self._neutral = np.asarray(hand.neutral_posture)[list(chain.joint_indices)]
+        self._sets = _sets_of(finger)
+        self._boundary_cache: dict = {}
+        self._cloud = None
+
+    def __repr__(self) -> str:
+        c = self.counts()
+        return (f"Workspace({self.finger!r}: {len(self._sets)} singular sets, Type I {c[1]}, "
+                f"II {c[2]}, III {c[3]})")
+
+    @property
+    def singular_sets(self) -> tuple[SingularSet, ...]:
+        return self._sets
+
+    def counts(self) -> dict[int, int]:
+        """{type: number of sets}."""
+        return {t: sum(s.type == t for s in self._sets) for t in (1, 2, 3)}
+
+    def _check_index(self, i) -> SingularSet:
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not (
+                0 <= i < len(self._sets)):
+            raise ValueError(f"set index must be an integer in 0..{len(self._sets) - 1}, "
+                             f"got {i!r}")
+        return self._sets[int(i)]
+
+    @staticmethod
+    def _check_n(n) -> int:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise ValueError(f"n (mesh size) must be an integer >= 2, got {n!r}")
+        return int(n)
+
+    # ---- joint angles on a set ----------------------------------------------------------
+    def _base_q(self, s: SingularSet) -> np.ndarray:
+        q = self._neutral.copy()
+        for j, v in s.fixed.items():
+            q[self.joints.index(j)] = v
+        return q
+
+    def _grid(self, s: SingularSet, n: int):
+        (a0, a1), (b0, b1) = s.free_ranges
+        return np.linspace(a0, a1, n), np.linspace(b0, b1, n)
+
+    def _solved_values(self, sets, n: int) -> dict[int, np.ndarray]:
+        """{set index: (n, n) solved joint angle, NaN outside its range} for solved sets."""
+        out = {}
+        groups: dict = {}
+        for s in sets:
+            if s.solved is None:
+                continue
+            rel = relations(self.finger)[s.solved_function]
+            qf = tuple(s.fixed[j] for j in rel["fixed_order"])
+            groups.setdefault((s.solved_function, qf), []).append(s)
+        p = self._hand.parameters(self.finger)
+        for (fname, qf), members in groups.items():
+            s0 = members[0]
+            u1, u2 = self._grid(s0, n)
+            U1, U2 = np.meshgrid(u1, u2, indexing="ij")
+            U = np.vstack([U1.ravel(), U2.ravel()])
+            QF = np.array(qf, dtype=float).reshape(-1, 1)
+            roots = np.asarray(_functions.function(fname)(U, QF, p)).reshape(2, n, n)
+            k = self.joints.index(s0.solved)
+            lo, hi = self._lims[k]
+            for s in members:
+                r = np.mod(roots[s.branch] + math.pi, 2 * math.pi) - math.pi
+                r = np.where((r >= lo - 1e-9) & (r <= hi + 1e-9), np.clip(r, lo, hi), np.nan)
+                out[s.index] = r
+        return out
+
+    def postures(self, i: int, n: int = 64) -> np.ndarray:
+        """(n, n, n_joints) joint angles (rad) of set ``i`` on an n×n grid of its free joints.
+
+        Rows follow the first free joint, columns the second, from lower to upper limit.
+        Where a solved joint has no root within its range the row is NaN.
+        """
+        s = self._check_index(i)
+        n = self._check_n(n)
+        q = np.broadcast_to(self._base_q(s), (n, n, self._n)).copy()
+        u1, u2 = self._grid(s, n)
+        q[:, :, self.joints.index(s.free[0])] = u1[:, None]
+        q[:, :, self.joints.index(s.free[1])] = u2[None, :]
+        if s.solved is not None:
+            r = self._solved_values([s], n)[s.index]
+            q[:, :, self.joints.index(s.solved)] = r
+            q[np.isnan(r)] = np.nan
+        return q
+
+    # ---- surfaces -------------------------------------------------------------------------
+    def _coefficients(self, sets) -> dict[int, np.ndarray]:
+        """{set index: K} with K (3, 3, 3[, 3]): fingertip = sum phi(u1) phi(u2) [phi(q_a)] K."""
+        rows, spans = [], []
+        for s in sets:
+            var = [self.joints.index(j) for j in s.free]
+            if s.solved is not None:
+                var.append(self.joints.index(s.solved))
+            base = self._base_q(s)
+            combos = np.array(np.meshgrid(*([_ANGLES] * len(var)), indexing="ij")).reshape(
+                len(var), -1).T
+            Q = np.broadcast_to(base, (len(combos), self._n)).copy()
+            Q[:, var] = combos
+            spans.append((s.index, len(var), len(rows), len(combos)))
+            rows.extend(Q)
+        if not rows:
+            return {}
+        P = self._hand.fingertip(self.finger, np.array(rows))  # (M, 3), hand's frame & side
+        out = {}
+        for idx, nv, start, m in spans:
+            V = P[start:start + m].reshape((3,) * nv + (3,))
+            for axis in range(nv):  # undo the basis along each varying joint
+                V = np.moveaxis(np.tensordot(_BASIS_INV, V, axes=(1, axis)), 0, axis)
+            out[idx] = V
+        return out
+
+    def _meshes(self, sets, n: int) -> dict[int, np.ndarray]:
+        K = self._coefficients(sets)
+        solved = self._solved_values(sets, n)
+        out = {}
+        for s in sets:
+            u1, u2 = self._grid(s, n)
+            p1 = np.stack([np.cos(u1), np.sin(u1), np.ones(n)], axis=1)
+            p2 = np.stack([np.cos(u2), np.sin(u2), np.ones(n)], axis=1)
+            M = np.tensordot(p1, K[s.index], axes=(1, 0))  # (n, 3, [3,] 3)
+            M = np.tensordot(p2, M, axes=(1, 1))  # (n2, n1, [3,] 3)
+            if s.solved is None:
+                out[s.index] = M.transpose(1, 0, 2)
+            else:
+                r = solved[s.index].T  # (n2, n1)
+                p3 = np.stack([np.cos(r), np.sin(r), np.ones_like(r)], axis=-1)
+                out[s.index] = (M * p3[..., None]).sum(axis=2).transpose(1, 0, 2)
+        return out
+
+    def surface(self, i: int, n: int = 64) -> np.ndarray:
+        """(n, n, 3) fingertip positions (mm, wrist frame) on singular set ``i``.
+
+        Grid as in :meth:`postures`; NaN where a solved joint leaves its range.
+        """
+        s = self._check_index(i)
+        n = self._check_n(n)
+        return self._meshes([s], n)[s.index]
+
+    def surfaces(self, n: int = 64, which: str = "all") -> dict[int, np.ndarray]:
+        """{set index: (n, n, 3) mesh} for every set (``which="all"``) or the envelope."""
+        check_name("which", which, WHICH)
+        n = self._check_n(n)
+        if which == "boundary":
+            return {b.set_index: b.points for b in self.boundary(n)}
+        return self._meshes(self._sets, n)
+
+    def degeneracy(self, i: int, n: int = 16) -> str:
+        """"surface", "curve" or "point": the dimension of set ``i``'s image."""
+        P = self.surface(i, n)
+        t1 = np.gradient(P, axis=0)
+        t2 = np.gradient(P, axis=1)
+        ok = np.isfinite(P).all(axis=-1)
+        if not ok.any():
+            return "empty"
+        area = np.linalg.norm(np.cross(t1, t2), axis=-1)[ok]
+        length = np.maximum(np.linalg.norm(t1, axis=-1), np.linalg.norm(t2, axis=-1))[ok]
+        scale = float(np.nanmax(length)) if np.isfinite(length).any() else 0.0
+        if not np.isfinite(area).any() or np.nanmax(area) <= 1e-9 * max(scale, 1.0) ** 2:
+            return "point" if scale <= 1e-9 else "curve"
+        return "surface"
+
+    # ---- envelope -------------------------------------------------------------------------
+    def _blocked_side(self, s: SingularSet, Q: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """(n, n) +1 / -1 where first-order motion along the surface normal +N / -N is
+        impossible, 0 where both sides are open; and the normals N (n, n, 3)."""
+        t1 = np.gradient(P, axis=0)
+        t2 = np.gradient(P, axis=1)
+        N = np.cross(t1, t2)
+        norm = np.linalg.norm(N, axis=-1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            N = N / norm
+        ok = np.isfinite(N).all(axis=-1) & (norm[..., 0] > 1e-12)
+        side = np.zeros(P.shape[:2])
+        if not ok.any():
+            return side, N
+        J = self._hand.jacobian(self.finger, np.nan_to_num(Q[ok]))  # (m, 3, n)
+        g = np.einsum("mx,mxk->mk", N[ok], J)  # normal speed of each joint
+        scale = np.abs(g).max(axis=1, keepdims=True) + 1e-12
+        tol = 1e-6 * scale
+        lims = s.limits
+        plus_open = np.zeros(len(g), dtype=bool)
+        minus_open = np.zeros(len(g), dtype=bool)
+        for k, j in enumerate(self.joints):
+            if j in lims:  # at lower: dq >= 0; at upper: dq <= 0
+                sgn = 1.0 if lims[j] == "lower" else -1.0
+                plus_open |= sgn * g[:, k] > tol[:, 0]
+                minus_open |= sgn * g[:, k] < -tol[:, 0]
+            else:
+                plus_open |= np.abs(g[:, k]) > tol[:, 0]
+                minus_open |= np.abs(g[:, k]) > tol[:, 0]
+        val = np.where(~plus_open, 1.0, np.where(~minus_open, -1.0, 0.0))
+        side[ok] = val
+        return side, N
+
+    def boundary(self, n: int = 64, step: float = 1.0) -> tuple[BoundaryPatch, ...]:
+        """The patches of the singular surfaces that lie on the workspace envelope.
+
+        A surface point is kept when one normal direction is blocked to first order and its
+        patch passes the perturbation test: points stepped ``step`` mm outward are not
+        reachable (more than step/4 away from the workspace).
+        """
+        n = self._check_n(n)
+        key = (n, float(step))
+        if key in self._boundary_cache:
+            return self._boundary_cache[key]
+        meshes = self._meshes(self._sets, n)
+        patches = []
+        for s in self._sets:
+            P = meshes[s.index]
+            if not np.isfinite(P).any():
+                continue
+            Q = self.postures(s.index, n) if s.solved else self._postures_fast(s, n)
+            side, N = self._blocked_side(s, Q, P)
+            keep = (side != 0) & np.isfinite(P).all(axis=-1)
+            if not keep.any():
+                continue
+            out = N * side[..., None]
+            # perturbation test on up to 6 points of the patch
+            ii, jj = np.nonzero(keep)
+            pick = np.linspace(0, len(ii) - 1, min(6, len(ii))).round().astype(int)
+            probe = P[ii[pick], jj[pick]] + step * out[ii[pick], jj[pick]]
+            d = self.reachable(probe).distance
+            if not (d > step / 4).any():
+                continue
+            pts = np.where(keep[..., None], P, np.nan)
+            patches.append(BoundaryPatch(s.index, s.type, pts,
+                                         np.where(keep[..., None], out, np.nan)))
+        self._boundary_cache[key] = tuple(patches)
+        return self._boundary_cache[key]
+
+    def _postures_fast(self, s: SingularSet, n: int) -> np.ndarray:
+        return self.postures(s.index, n)
+
+    # ---- reachability ---------------------------------------------------------------------
+    def _sample_cloud(self):
+        if self._cloud is None:
+            rng = np.random.default_rng(12345)
+            lo, hi = self._lims[:, 0], self._lims[:, 1]
+            Q = lo + (hi - lo) * rng.random((4096, self._n))
+            # plus the corners of the box: the envelope is made of joints at limits
+            corners = np.array(np.meshgrid(*[[a, b] for a, b in self._lims], indexing="ij"))
+            Q = np.vstack([Q, corners.reshape(self._n, -1).T])
+            self._cloud = (Q, self._hand.fingertip(self.finger, Q))
+        return self._cloud
+
+    def reachable(self, points, tol: float = 1e-3, starts: int = 4,
+                  iterations: int = 40) -> Reach:
+        """Whether the fingertip reaches each point (mm, the hand's wrist frame).
+
+        Joint-limited least-distance solve (projected Levenberg-Marquardt) from the ``starts``
+        postures of a fixed sample whose fingertips are nearest to the point. ``distance`` is
+        the distance from the point to the closest fingertip position found (0 when reached
+        within ``tol`` mm).
+        """
+        X = np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points
+        single = X.ndim == 1
+        X = np.atleast_2d(X)
+        if X.ndim != 2 or X.shape[1] != 3 or X.size == 0:
+            raise ValueError(f"points must have shape (3,) or (N, 3) in mm, got {np.shape(points)}")
+        if not np.isfinite(X).all():
+            raise ValueError("points must be finite (mm)")
+        Qc, Pc = self._sample_cloud()
+        N = len(X)
+        d2 = ((X[:, None, :] - Pc[None, :, :]) ** 2).sum(-1)
+        k = min(starts, len(Qc))
+        nearest = np.argpartition(d2, k - 1, axis=1)[:, :k]
+        Q = Qc[nearest].reshape(-1, self._n).copy()  # (N*k, n)
+        T = np.repeat(X, k, axis=0)
+        lo, hi = self._lims[:, 0], self._lims[:, 1]
+        lam = np.full(len(Q), 1e-2)
+        fun = _functions.function(f"{self.finger}_jacobian")
+        p = self._hand.parameters(self.finger)
+        mirror = np.diag([-1.0, 1.0, 1.0]) if self._hand.side == "left" else np.eye(3)
+        Tm = T @ mirror  # solve in the right-hand frame
+        for _ in range(iterations):
+            tip, J = fun(Q.T, p)
+            tip = np.asarray(tip).T
+            J = np.asarray(J).reshape(3, -1, self._n).transpose(1, 0, 2)
+            r = tip - Tm
+            cost = (r**2).sum(1)
+            # free directions only: a joint at a bound that the gradient pushes out is held
+            g = np.einsum("mxk,mx->mk", J, r)
+            held = ((Q <= lo + 1e-12) & (g > 0)) | ((Q >= hi - 1e-12) & (g < 0))
+            Jf = np.where(held[:, None, :], 0.0, J)
+            H = np.einsum("mxk,mxl->mkl", Jf, Jf)
+            gf = np.where(held, 0.0, g)
+            diag = np.einsum("mkk->mk", H)
+            H = H + (lam[:, None] * (1.0 + diag) + held)[:, :, None] * np.eye(self._n)
+            dq = -np.linalg.solve(H, gf[..., None])[..., 0]
+            Qn = np.clip(Q + dq, lo, hi)
+            tipn = np.asarray(_functions.function(f"{self.finger}_fingertip")(Qn.T, p)).T
+            costn = ((tipn - Tm) ** 2).sum(1)
+            better = costn < cost
+            Q = np.where(better[:, None], Qn, Q)
+            lam = np.clip(np.where(better, lam * 0.3, lam * 10.0), 1e-12, 1e8)
+            if np.sqrt(np.minimum(cost, costn)).max() < tol * 1e-3:
+                break
+        tip = np.asarray(_functions.function(f"{self.finger}_fingertip")(Q.T, p)).T
+        dist = np.linalg.norm(tip - Tm, axis=1).reshape(N, k)
+        best = dist.argmin(axis=1)
+        dist = dist[np.arange(N), best]
+        qbest = Q.reshape(N, k, self._n)[np.arange(N), best]
+        ok = dist <= tol
+        dist = np.where(ok, 0.0, dist)
+        if single:
+            return Reach(ok[:1], dist[:1], qbest[:1])
+        return Reach(ok, dist, qbest)
+
+    # ---- plotting -------------------------------------------------------------------------
+    def plot(self, ax=None, which: str = "boundary", n: int = 32, view=(20, -60),
+             hand_posture=None, alpha: float = 0.35):
+        """Draw the surfaces (colour by type) and the hand skeleton on a 3-D axis."""
+        check_name("which", which, WHICH)
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            fig = plt.figure(figsize=(7, 6))
+            ax = fig.add_subplot(projection="3d")
+        meshes = self.surfaces(n, which)
+        for idx, P in meshes.items():
+            s = self._sets[idx]
+            if np.isfinite(P).sum() < 3:
+                continue
+            ax.plot_surface(P[..., 0], P[..., 1], P[..., 2], color=TYPE_COLOURS[s.type],
+                            alpha=alpha, linewidth=0, shade=True, rstride=1, cstride=1)
+        from handsym.plotting import skeleton_points
+
+        q = self._hand.neutral_posture if hand_posture is None else hand_posture
+        for f, pts in skeleton_points(self._hand, q).items():
+            ax.plot(pts[1:, 0], pts[1:, 1], pts[1:, 2], "-o", color="k" if f == self.finger
+                    else "0.5", lw=2, ms=3)
+        from matplotlib.patches import Patch
+
+        ax.legend(handles=[Patch(color=c, label=f"Type {'I' * t}")
+                           for t, c in TYPE_COLOURS.items()], loc="upper left", fontsize=8)
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_zlabel("z (mm)")
+        ax.set_title(f"{self.finger} workspace ({which} singular surfaces)")
+        if view is not None:
+            ax.view_init(*view)
+        try:
+            ax.set_box_aspect((1, 1, 1))
+        except AttributeError:
+            pass
+        return ax
