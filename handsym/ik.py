@@ -1,0 +1,608 @@
+"""Inverse kinematics of one finger or the whole hand (thesis Sections 3.5, 3.6, 6.2).
+
+Two solvers, both on the generated fingertip and Jacobian functions:
+
+* ``method="ipopt"`` (default): CasADi ``nlpsol`` with IPOPT, built once per
+  (finger, objective, coupled) and reused for every call and every hand (the target, the
+  model parameters and the bounds are inputs of the solver, not constants in it).
+
+  - ``objective="distance"`` (eq. 6.4): minimise ‖p(q) − target‖ within the joint limits. It is
+    posed as the lifted least-squares problem ``min ‖r‖²  s.t.  p(q) − target = r``: with r as
+    variables the Hessian stays regular at a zero residual, so IPOPT converges to the target to
+    about 1e-9 mm in a handful of iterations instead of stalling on a singular Hessian.
+  - ``objective="discomfort"`` (posture prediction in the style of Santos et al.): the fingertip
+    on the target as an equality constraint; minimise Σ wᵢ ((qᵢ − q_neutral,ᵢ)/(qU,ᵢ − qL,ᵢ))²,
+    the deviation from the neutral posture (Table 3.3) normalised by each joint's range. When the
+    target is out of reach it falls back to the closest reachable point and says so
+    (``status="unreachable"``).
+
+* ``method="newton"``: Newton-Raphson on the fingertip residual (Section 3.6), started with
+  steepest-descent steps while the fingertip is far from the target, Levenberg-Marquardt damped
+  (damping ∝ residual, so it vanishes at the solution and the convergence stays quadratic) where
+  the Jacobian is singular, and projected onto the joint limits (joints pushed against a limit
+  drop out of the step). The whole iteration is one CasADi function (``fold``), so a solve is a
+  single call; batches are one mapped call.
+
+Couplings (eqs. 6.1-6.3, ``coupled=True``) are eliminated: the dependent joint is written in
+terms of its independent one, and the dependent joint's limits become limits of the independent
+one, so the result satisfies the coupling exactly.
+
+Success is never taken from a solver's flag: a result succeeds only when the fingertip of the
+returned ``q`` is within ``tol`` mm of the target and every joint is within its limits. A
+target the solver cannot reach is reported with the closest posture found and its distance.
+Lengths in mm, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from handsym import _functions
+from handsym.model import COUPLINGS, FINGER_NAMES, FINGERS, JOINT_NAMES, N_JOINTS, check_name
+
+METHODS = ("ipopt", "newton")
+OBJECTIVES = ("distance", "discomfort")
+TARGET_FRAMES = ("wrist", "world", "local")
+
+#: Newton-Raphson: iterations in the generated loop; stop when the residual is below tol/100.
+NEWTON_MAX_ITERATIONS = 60
+#: Steepest-descent steps are taken while the residual exceeds this fraction of the reach.
+NEWTON_FAR_FRACTION = 0.25
+#: IPOPT iteration limit.
+IPOPT_MAX_ITERATIONS = 200
+
+_IPOPT_OPTIONS = {
+    "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+    "ipopt.max_iter": IPOPT_MAX_ITERATIONS, "ipopt.tol": 1e-10,
+    "ipopt.mu_strategy": "adaptive",
+    # A zero-residual target must be met to ~1e-9 mm; this keeps IPOPT from stopping early.
+    "ipopt.acceptable_iter": 0,
+}
+_IPOPT_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_IPOPT_INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
+                     "Local_Infeasibility", "Search_Direction_Becomes_Too_Small")
+
+
+# --------------------------------------------------------------------------------------------
+# Results
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class IKResult:
+    """One inverse-kinematics solve.
+
+    ``q`` (n,) the finger's joint angles in chain order (rad); ``success`` is True only if the
+    fingertip of ``q`` is within ``tol`` mm of ``target`` and every joint is within its limits;
+    ``distance`` is that residual (mm); ``status`` says what happened: ``"converged"``,
+    ``"unreachable"`` (``q`` is the closest posture found), ``"max_iterations"``,
+    ``"infeasible_start"`` (``q0`` outside the limits; nothing was solved) or
+    ``"solver_failed"``. ``target`` is in ``frame``; ``fingertip`` is the reached point in the
+    same frame.
+    """
+
+    finger: str
+    q: np.ndarray = field(repr=False)
+    success: bool
+    distance: float
+    status: str
+    iterations: int
+    method: str
+    objective: str
+    coupled: bool
+    frame: str
+    target: np.ndarray = field(repr=False)
+    fingertip: np.ndarray = field(repr=False)
+    tol: float
+    message: str = ""
+
+    @property
+    def q_deg(self) -> np.ndarray:
+        """``q`` in degrees."""
+        return np.degrees(self.q)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return FINGERS[self.finger].joints
+
+    def __str__(self) -> str:
+        angles = ", ".join(f"{n}={d:.2f}" for n, d in zip(self.joint_names, self.q_deg))
+        return (f"{self.finger} IK ({self.method}, {self.objective}"
+                f"{', coupled' if self.coupled else ''}): {self.status}, "
+                f"distance {self.distance:.3g} mm, {self.iterations} iterations; deg: {angles}"
+                + (f"; {self.message}" if self.message else ""))
+
+
+@dataclass(frozen=True)
+class IKBatchResult:
+    """Solves of N targets for one finger: arrays stacked along the first axis.
+
+    Indexing (``batch[k]``) gives the :class:`IKResult` of target k.
+    """
+
+    results: tuple[IKResult, ...] = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    def __getitem__(self, k) -> IKResult:
+        return self.results[k]
+
+    def __iter__(self):
+        return iter(self.results)
+
+    q = property(lambda self: np.array([r.q for r in self.results]), doc="(N, n) rad")
+    success = property(lambda self: np.array([r.success for r in self.results]), doc="(N,)")
+    distance = property(lambda self: np.array([r.distance for r in self.results]), doc="(N,) mm")
+    iterations = property(lambda self: np.array([r.iterations for r in self.results]))
+    status = property(lambda self: tuple(r.status for r in self.results))
+
+    @property
+    def all_success(self) -> bool:
+        return bool(self.success.all())
+
+    def __repr__(self) -> str:
+        return (f"IKBatchResult({len(self)} targets, {int(self.success.sum())} succeeded, "
+                f"max distance {self.distance.max():.3g} mm)")
+
+
+# --------------------------------------------------------------------------------------------
+# Couplings: q = E z + c with z the free joints
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Reduction:
+    """The finger's joints as an affine function of its free joints: ``q = E @ z + c``."""
+
+    finger: str
+    coupled: bool
+    E: np.ndarray  # (n, m)
+    c: np.ndarray  # (n,)
+    free: tuple[int, ...]  # positions (in the finger's chain) of the free joints
+
+    def q(self, z):
+        return z @ self.E.T + self.c
+
+    def z(self, q):
+        return np.asarray(q)[..., list(self.free)]
+
+    def bounds(self, limits: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on z such that every joint of q = E z + c is within ``limits`` ((n, 2))."""
+        lo, hi = limits[list(self.free), 0].copy(), limits[list(self.free), 1].copy()
+        for i in range(len(self.c)):
+            if i in self.free:
+                continue
+            k = int(np.flatnonzero(self.E[i])[0])
+            g = self.E[i, k]
+            a, b = (limits[i, 0] - self.c[i]) / g, (limits[i, 1] - self.c[i]) / g
+            lo[k], hi[k] = max(lo[k], min(a, b)), min(hi[k], max(a, b))
+        if np.any(lo > hi):
+            raise ValueError(f"the couplings of the {self.finger} leave no posture within its "
+                             "joint limits")
+        return lo, hi
+
+
+@cache
+def reduction(finger: str, coupled: bool) -> Reduction:
+    chain = FINGERS[finger]
+    n = chain.n_joints
+    dep = {}
+    if coupled:
+        for cp in COUPLINGS:
+            if cp.dependent in chain.joints:
+                dep[chain.joints.index(cp.dependent)] = (chain.joints.index(cp.independent), cp)
+    free = tuple(i for i in range(n) if i not in dep)
+    E = np.zeros((n, len(free)))
+    c = np.zeros(n)
+    for k, i in enumerate(free):
+        E[i, k] = 1.0
+    for i, (j, cp) in dep.items():
+        E[i, free.index(j)] = cp.gain
+        c[i] = -cp.gain * cp.offset
+    E.setflags(write=False)
+    c.setflags(write=False)
+    return Reduction(finger, coupled, E, c, free)
+
+
+# --------------------------------------------------------------------------------------------
+# Solvers (built once per process, cached)
+# --------------------------------------------------------------------------------------------
+
+def _n_params(finger: str) -> int:
+    return len(FINGERS[finger].parameters)
+
+
+@cache
+def _ipopt_solver(finger: str, objective: str, coupled: bool) -> ca.Function:
+    """IPOPT for one finger; parameters: target (3), model parameters, then for discomfort the
+    neutral posture (n), the joint ranges (n) and the weights (n)."""
+    red = reduction(finger, coupled)
+    n, m = red.E.shape
+    tip = _functions.function(f"{finger}_fingertip")
+    z = ca.SX.sym("z", m)
+    q = ca.DM(red.E) @ z + ca.DM(red.c)
+    if objective == "distance":
+        P = ca.SX.sym("P", 3 + _n_params(finger))
+        r = ca.SX.sym("r", 3)
+        e = tip(q, P[3:]) - P[:3]
+        nlp = {"x": ca.vertcat(z, r), "p": P, "f": ca.dot(r, r), "g": e - r}
+    else:
+        npar = _n_params(finger)
+        P = ca.SX.sym("P", 3 + npar + 3 * n)
+        neutral, span, w = (P[3 + npar + k * n: 3 + npar + (k + 1) * n] for k in range(3))
+        dev = (q - neutral) / span
+        nlp = {"x": z, "p": P, "f": ca.dot(w * dev, dev), "g": tip(q, P[3:3 + npar]) - P[:3]}
+    return ca.nlpsol(f"{finger}_ik_{objective}{'_coupled' if coupled else ''}", "ipopt", nlp,
+                     dict(_IPOPT_OPTIONS))
+
+
+@cache
+def _newton_solver(finger: str, coupled: bool) -> ca.Function:
+    """The Newton-Raphson loop as one CasADi function.
+
+    Inputs: z0 (m), target (3), model parameters, z lower (m), z upper (m), stop (mm), far (mm).
+    Outputs: z, iterations used, the norm of the last step.
+    """
+    red = reduction(finger, coupled)
+    n, m = red.E.shape
+    jac = _functions.function(f"{finger}_jacobian")
+    E, c = ca.DM(red.E), ca.DM(red.c)
+    z = ca.SX.sym("z", m)
+    it = ca.SX.sym("it")
+    last = ca.SX.sym("last")
+    t = ca.SX.sym("t", 3)
+    p = ca.SX.sym("p", _n_params(finger))
+    lo, hi = ca.SX.sym("lo", m), ca.SX.sym("hi", m)
+    stop, far = ca.SX.sym("stop"), ca.SX.sym("far")
+
+    tipq, Jq = jac(E @ z + c, p)
+    e = t - tipq
+    J = Jq @ E
+    ne = ca.norm_2(e)
+    done = ne <= stop
+    eps = 1e-12
+
+    def newton_step(Jm):
+        # Levenberg-Marquardt: damping proportional to the residual (1 mm² per mm).
+        A = Jm @ Jm.T + (ne + eps) * ca.DM.eye(3)
+        return Jm.T @ ca.solve(A, e)
+
+    def descent_step(Jm):
+        g = Jm.T @ e
+        Jg = Jm @ g
+        return g * (ca.dot(g, g) / (ca.dot(Jg, Jg) + eps))
+
+    def masked(Jm, dz):
+        # Joints at a limit whose step pushes outward leave the step (projected Newton).
+        blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, dz < 0),
+                              ca.logic_and(z >= hi - 1e-12, dz > 0))
+        return Jm @ ca.diag(1 - blocked)
+
+    step = ca.if_else(ne > far, descent_step(J), newton_step(J))
+    Jm = masked(J, step)
+    step = ca.if_else(ne > far, descent_step(Jm), newton_step(Jm))
+    # No step longer than 0.5 rad: keeps the linearisation honest far from the solution.
+    scale = ca.fmin(1, 0.5 / (ca.norm_inf(step) + eps))
+    z_new = ca.fmin(ca.fmax(z + scale * step, lo), hi)
+    z_next = ca.if_else(done, z, z_new)
+    body = ca.Function("newton_step",
+                       [ca.vertcat(z, it, last), ca.vertcat(t, p, lo, hi, stop, far)],
+                       [ca.vertcat(z_next, it + ca.if_else(done, 0, 1),
+                                   ca.if_else(done, last, ca.norm_inf(z_next - z)))])
+    loop = body.fold(NEWTON_MAX_ITERATIONS)
+    z0 = ca.SX.sym("z0", m)
+    out = loop(ca.vertcat(z0, 0, 0), ca.vertcat(t, p, lo, hi, stop, far))
+    # The fold's accumulator is (state, N) after fold: take the last column.
+    out = out[:, -1] if out.shape[1] > 1 else out
+    return ca.Function(f"{finger}_newton{'_coupled' if coupled else ''}",
+                       [z0, t, p, lo, hi, stop, far], [out[:m], out[m], out[m + 1]],
+                       ["z0", "target", "p", "lo", "hi", "stop", "far"],
+                       ["z", "iterations", "last_step"])
+
+
+# --------------------------------------------------------------------------------------------
+# The solve
+# --------------------------------------------------------------------------------------------
+
+def _as_targets(target) -> tuple[np.ndarray, bool]:
+    try:
+        a = np.asarray(target, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"target must be a point (3,) or points (N, 3) in mm; got {target!r}"
+                         ) from exc
+    single = a.ndim == 1
+    if a.ndim not in (1, 2) or a.shape[-1] != 3 or a.size == 0:
+        raise ValueError(f"target must have shape (3,) or (N, 3) (mm), got shape {a.shape}")
+    a = a.reshape(-1, 3)
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        raise ValueError(f"target must be finite (mm); target {int(np.flatnonzero(bad)[0])} is "
+                         f"{a[bad][0].tolist()}")
+    return a, single
+
+
+def to_model_frame(hand, finger: str, points: np.ndarray, frame: str) -> np.ndarray:
+    """Points (N, 3) given in ``frame`` of ``hand`` -> the right-hand wrist frame the generated
+    functions use."""
+    check_name("frame", frame, TARGET_FRAMES)
+    if frame == "local":
+        T = hand.base_transform(finger, "wrist")
+        p = points @ T[:3, :3].T + T[:3, 3]
+    elif frame == "world":
+        W = hand.wrist_pose
+        p = (points - W[:3, 3]) @ W[:3, :3]
+    else:
+        p = points
+    if hand.side == "left":
+        p = p * np.array([-1.0, 1.0, 1.0])
+    return p
+
+
+def from_model_frame(hand, finger: str, points: np.ndarray, frame: str) -> np.ndarray:
+    """Inverse of :func:`to_model_frame`."""
+    p = points * np.array([-1.0, 1.0, 1.0]) if hand.side == "left" else points
+    if frame == "local":
+        T = hand.base_transform(finger, "wrist")
+        return (p - T[:3, 3]) @ T[:3, :3]
+    if frame == "world":
+        W = hand.wrist_pose
+        return p @ W[:3, :3].T + W[:3, 3]
+    return p
+
+
+def reach(hand, finger: str) -> tuple[np.ndarray, float]:
+    """The chain's first joint (right-hand wrist frame, mm) and the sum of its segment lengths:
+    no fingertip is farther than that from that point."""
+    chain = FINGERS[finger]
+    origin = hand.model.base_transform(finger)[:3, 3]
+    return origin, float(sum(hand.model.segment_lengths[finger][s] for s in chain.segments))
+
+
+def _starts(hand, finger: str, red: Reduction, lo: np.ndarray, hi: np.ndarray,
+            target: np.ndarray) -> np.ndarray:
+    """Deterministic start points (k, m) for retries: neutral, mid-range, spread postures; the
+    ab/ad joint aimed at the target."""
+    idx = list(hand.finger_joints(finger))
+    base = [red.z(hand.neutral_posture[idx]), 0.5 * (lo + hi)]
+    for f in (0.15, 0.85, 0.35, 0.65):
+        base.append(lo + f * (hi - lo))
+    halton = np.array([[0.5, 0.333, 0.2, 0.143, 0.0909, 0.0769],
+                       [0.25, 0.667, 0.4, 0.286, 0.182, 0.154],
+                       [0.75, 0.111, 0.6, 0.429, 0.273, 0.231],
+                       [0.125, 0.444, 0.8, 0.571, 0.364, 0.308]])[:, :len(lo)]
+    base += list(lo + halton * (hi - lo))
+    return np.clip(np.array(base), lo, hi)
+
+
+def _finish(hand, finger, red, z, target_model, target_given, frame, tol, method, objective,
+            coupled, iterations, solver_status, message=""):
+    """The result for free joints z: distance and limits checked here, not by the solver."""
+    idx = list(hand.finger_joints(finger))
+    limits = hand.joint_limits[idx]
+    q = red.q(z)
+    if solver_status != "infeasible_start":
+        q = np.clip(q, limits[:, 0], limits[:, 1])  # solver bounds are met to ~1e-9 rad
+    tip_model = _model_tips(hand, finger, reduction(finger, False), q[None])[0]
+    dist = float(np.linalg.norm(tip_model - target_model))
+    in_limits = bool(np.all(q >= limits[:, 0]) and np.all(q <= limits[:, 1]))
+    success = dist <= tol and in_limits
+    if success:
+        status = "converged"
+    elif solver_status in ("converged", "unreachable"):
+        status = "unreachable"
+        if not message:
+            message = (f"target not reached: the closest posture found leaves the fingertip "
+                       f"{dist:.4g} mm away")
+    else:
+        status = solver_status
+    q.setflags(write=False)
+    tip_frame = from_model_frame(hand, finger, tip_model[None], frame)[0]
+    return IKResult(finger, q, success, dist, status, int(iterations), method, objective,
+                    bool(coupled), frame, np.array(target_given, dtype=float), tip_frame,
+                    float(tol), message)
+
+
+def q_full(hand, finger: str, q_finger: np.ndarray) -> np.ndarray:
+    """25 angles: the neutral posture with the finger's joints replaced."""
+    q = np.array(hand.neutral_posture, dtype=float)
+    q[list(hand.finger_joints(finger))] = q_finger
+    return q
+
+
+def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
+    S = _ipopt_solver(finger, objective, coupled)
+    p = hand.parameters(finger)
+    if objective == "distance":
+        r0 = _model_tips(hand, finger, red, z0[None])[0] - t  # the lifted residual at z0
+        x0 = np.r_[z0, r0]
+        lbx, ubx = np.r_[lo, [-np.inf] * 3], np.r_[hi, [np.inf] * 3]
+        P = np.r_[t, p]
+    else:
+        idx = list(hand.finger_joints(finger))
+        lim = hand.joint_limits[idx]
+        x0, lbx, ubx = z0, lo, hi
+        P = np.r_[t, p, hand.neutral_posture[idx], lim[:, 1] - lim[:, 0], weights]
+    sol = S(x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+    stats = S.stats()
+    z = np.array(sol["x"]).ravel()[:len(lo)]
+    rs = stats["return_status"]
+    status = ("converged" if rs in _IPOPT_CONVERGED else
+              "max_iterations" if rs == "Maximum_Iterations_Exceeded" else
+              "infeasible" if rs in _IPOPT_INFEASIBLE else "solver_failed")
+    return np.clip(z, lo, hi), int(stats["iter_count"]), status
+
+
+def _model_tips(hand, finger, red, Z):
+    """Fingertips (k, 3) in the right-hand wrist frame of free-joint vectors Z (k, m)."""
+    Q = red.q(Z)
+    return np.asarray(_functions.function(f"{finger}_fingertip")(
+        Q.T, hand.parameters(finger))).T.reshape(-1, 3)
+
+
+def _distance(hand, finger, red, Z, t):
+    """Fingertip distances (k,) of free-joint vectors Z (k, m) to the model-frame target."""
+    return np.linalg.norm(_model_tips(hand, finger, red, Z) - t, axis=1)
+
+
+def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
+    """Newton from each row of Z0 (k, m) for each target of T (k, 3)."""
+    F = _newton_solver(finger, coupled)
+    _, length = reach(hand, finger)
+    k = len(T)
+    z, its, last = F(Z0.T, T.T, hand.parameters(finger), lo, hi, tol / 100.0,
+                     NEWTON_FAR_FRACTION * length) if k == 1 else F.map(k)(
+        Z0.T, T.T, np.tile(hand.parameters(finger)[:, None], (1, k)),
+        np.tile(lo[:, None], (1, k)), np.tile(hi[:, None], (1, k)),
+        np.full((1, k), tol / 100.0), np.full((1, k), NEWTON_FAR_FRACTION * length))
+    Z = np.asarray(z).T.reshape(k, -1)
+    its = np.asarray(its).ravel().astype(int)
+    last = np.asarray(last).ravel()
+    status = np.where(its >= NEWTON_MAX_ITERATIONS,
+                      np.where(last < 1e-10, "converged", "max_iterations"), "converged")
+    return Z, its, status
+
+
+def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "distance",
+          coupled: bool = False, q0=None, frame: str = "wrist", tol: float = 1e-6,
+          weights=None):
+    """Inverse kinematics of ``finger``; see :meth:`handsym.hand.Hand.ik`."""
+    check_name("finger", finger, FINGER_NAMES)
+    check_name("method", method, METHODS)
+    check_name("objective", objective, OBJECTIVES)
+    check_name("frame", frame, TARGET_FRAMES)
+    if method == "newton" and objective != "distance":
+        raise ValueError("method 'newton' solves the fingertip equations (objective "
+                         "'distance'); the 'discomfort' objective needs method 'ipopt'")
+    if not isinstance(coupled, (bool, np.bool_)):
+        raise ValueError(f"coupled must be True or False, got {coupled!r}")
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a positive distance in mm, got {tol!r}")
+    targets, single = _as_targets(target)
+    red = reduction(finger, bool(coupled))
+    idx = list(hand.finger_joints(finger))
+    n = len(idx)
+    limits = hand.joint_limits[idx]
+    lo, hi = red.bounds(limits)
+    w = np.ones(n)
+    if weights is not None:
+        if objective != "discomfort":
+            raise ValueError("weights apply to the 'discomfort' objective only")
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (n,) or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ValueError(f"weights must be {n} finite non-negative numbers (one per "
+                             f"{finger} joint), got {weights!r}")
+    T = to_model_frame(hand, finger, targets, frame)
+
+    # The start: q0 (the finger's n angles or all 25), else the neutral posture.
+    infeasible = None
+    if q0 is None:
+        Z0 = np.tile(red.z(hand.neutral_posture[idx]), (len(T), 1))
+        Z0 = np.clip(Z0, lo, hi)
+    else:
+        Q0, _ = hand._finger_q(finger, q0)
+        if len(Q0) not in (1, len(T)):
+            raise ValueError(f"q0 must be one posture or one per target ({len(T)}), "
+                             f"got {len(Q0)}")
+        Q0 = np.broadcast_to(Q0, (len(T), n))
+        bad = (Q0 < limits[:, 0] - 1e-12) | (Q0 > limits[:, 1] + 1e-12)
+        if coupled:
+            bad |= np.abs(red.q(red.z(Q0)) - Q0) > 1e-9
+        infeasible = bad.any(axis=1)
+        Z0 = np.clip(red.z(Q0), lo, hi)
+
+    origin, length = reach(hand, finger)
+    out_of_reach = np.linalg.norm(T - origin, axis=1) > length * (1 + 1e-9)
+    common = dict(method=method, objective=objective, coupled=bool(coupled))
+
+    results = [None] * len(T)
+    if method == "newton":
+        Z, its, st = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol)
+    for k in range(len(T)):
+        if infeasible is not None and infeasible[k]:
+            q_start = np.asarray(Q0[k])
+            r = _finish(hand, finger, reduction(finger, False), q_start, T[k], targets[k],
+                        frame, tol, iterations=0, solver_status="infeasible_start",
+                        message="q0 is outside the joint limits"
+                        + (" or violates the couplings" if coupled else "")
+                        + "; nothing was solved", **common)
+            results[k] = r
+            continue
+        if method == "newton":
+            z, it, status = Z[k], int(its[k]), str(st[k])
+            d = _distance(hand, finger, red, z[None], T[k])[0]
+            if d > tol and not out_of_reach[k]:
+                # Retry from several starts in one mapped call; keep the closest.
+                S0 = _starts(hand, finger, red, lo, hi, T[k])
+                Zs, its_s, st_s = _run_newton(hand, finger, red, coupled,
+                                              np.tile(T[k], (len(S0), 1)), S0, lo, hi, tol)
+                ds = _distance(hand, finger, red, Zs, T[k])
+                b = int(np.argmin(ds))
+                if ds[b] < d:
+                    z, status = Zs[b], str(st_s[b])
+                it += int(its_s.sum())
+            if status == "max_iterations" and out_of_reach[k]:
+                status = "unreachable"  # provably: farther than the chain's full length
+            results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
+                                 iterations=it, solver_status=status, **common)
+        else:
+            results[k] = _solve_ipopt_one(hand, finger, red, objective, coupled, T[k],
+                                          targets[k], Z0[k], lo, hi, w, frame, tol,
+                                          out_of_reach[k], common)
+    return results[0] if single else IKBatchResult(tuple(results))
+
+
+def _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol, out_of_reach):
+    """IPOPT on the distance objective from z0, then from other starts while not on target."""
+    z, it, status = _run_ipopt(hand, finger, red, "distance", coupled, t, z0, lo, hi, w)
+    d = _distance(hand, finger, red, z[None], t)[0]
+    if d > tol and not out_of_reach:
+        # A local minimum of the distance or a stall: retry from other starts, keep the closest.
+        for s in _starts(hand, finger, red, lo, hi, t):
+            zs, its, sts = _run_ipopt(hand, finger, red, "distance", coupled, t, s, lo, hi, w)
+            it += its
+            ds = _distance(hand, finger, red, zs[None], t)[0]
+            if ds < d:
+                z, d, status = zs, ds, sts
+            if d <= tol:
+                break
+    return z, d, it, status
+
+
+def _solve_ipopt_one(hand, finger, red, objective, coupled, t, target_given, z0, lo, hi, w,
+                     frame, tol, out_of_reach, common):
+    fin = dict(hand=hand, finger=finger, red=red, target_model=t, target_given=target_given,
+               frame=frame, tol=tol, **common)
+    if objective == "distance":
+        z, d, it, status = _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol,
+                                    out_of_reach)
+        return _finish(z=z, iterations=it, solver_status=status, **fin)
+    it = 0
+    if not out_of_reach:
+        z, it, status = _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, w)
+        if _distance(hand, finger, red, z[None], t)[0] <= tol:
+            return _finish(z=z, iterations=it, solver_status=status, **fin)
+    # Not on the target: find the closest reachable point first.
+    zc, d, itc, status = _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol,
+                                  out_of_reach)
+    it += itc
+    if d > tol:
+        return _finish(z=zc, iterations=it, solver_status="unreachable",
+                       message=f"target out of reach: returned the closest reachable posture "
+                               f"(fingertip {d:.4g} mm from the target) instead of the "
+                               "least-discomfort one", **fin)
+    # Reachable after all: minimise the discomfort again, from a start on the target.
+    z, it2, status = _run_ipopt(hand, finger, red, objective, coupled, t, zc, lo, hi, w)
+    it += it2
+    if _distance(hand, finger, red, z[None], t)[0] <= tol:
+        return _finish(z=z, iterations=it, solver_status=status, **fin)
+    return _finish(z=zc, iterations=it, solver_status="converged",
+                   message="the discomfort optimisation did not converge; returned a posture "
+                           "on the target from the distance objective", **fin)
+
+
+__all__ = ["IKResult", "IKBatchResult", "METHODS", "OBJECTIVES", "TARGET_FRAMES", "solve",
+           "reduction", "JOINT_NAMES", "N_JOINTS"]
