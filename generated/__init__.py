@@ -6,4 +6,4 @@ Installed as ``handsym._generated``; the runtime (``handsym._functions``) loads 
 """
 
 #: The generated modules; each lists its functions in ``FUNCTIONS`` and has ``build_<name>()``.
-MODULES = ('fk',)
+MODULES = ('fk', 'ik')

@@ -311,7 +311,7 @@ class Hand:
     # ---- inverse kinematics (handsym.ik) ---------------------------------------------------
     def ik(self, finger: str, target, method: str = "ipopt", objective: str = "distance",
            coupled: bool = False, q0=None, frame: str = "wrist", tol: float = 1e-6,
-           weights=None):
+           weights=None, hold=()):
         """Joint angles that put the fingertip of ``finger`` on ``target`` (thesis 3.5, 6.2).
 
         ``target``: (3,) mm, or (N, 3) for a batch (then an :class:`~handsym.ik.IKBatchResult`);
@@ -320,13 +320,15 @@ class Hand:
         ``"newton"``; ``objective``: ``"distance"`` (eq. 6.4) or ``"discomfort"`` (fingertip
         on target, least range-normalised deviation from the neutral posture, per-joint
         ``weights``); ``coupled``: impose eqs. 6.1-6.3. ``q0``: start (the finger's n angles or
-        all 25, rad; default neutral). ``success`` means within ``tol`` mm and every joint
+        all 25, rad; default neutral); ``hold``: joint names kept at their start value.
+        ``success`` means within ``tol`` mm and every joint
         within its limits, checked on the returned ``q``. See :mod:`handsym.ik`.
         """
         from handsym import ik
 
         return ik.solve(self, finger, target, method=method, objective=objective,
-                        coupled=coupled, q0=q0, frame=frame, tol=tol, weights=weights)
+                        coupled=coupled, q0=q0, frame=frame, tol=tol, weights=weights,
+                        hold=hold)
 
 
     # ---- workspace (handsym.workspace) ----------------------------------------------------

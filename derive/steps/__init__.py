@@ -3,6 +3,6 @@
 Paths are relative to ``generated/``. Steps are listed in :data:`STEPS` in the order they run.
 """
 
-from derive.steps import fk
+from derive.steps import fk, ik
 
-STEPS = (fk,)
+STEPS = (fk, ik)
