@@ -331,6 +331,19 @@ class Hand:
                         hold=hold)
 
 
+    def ik_hand(self, targets, q=None, frame: str = "wrist", q0=None, **options):
+        """Inverse kinematics for any subset of the fingertips at once (e.g. a grasp).
+
+        ``targets``: ``{finger: (3,) mm}`` in the ``"wrist"`` or ``"world"`` frame; ``q``: the
+        posture (25,) rad kept by the fingers without a target (default neutral); ``q0``: a
+        start (25,) for the targeted fingers. ``options`` as for :meth:`ik` (``method``,
+        ``objective``, ``coupled``, ``tol``, ``weights`` for each targeted finger's joints).
+        Returns a :class:`~handsym.ik.HandIKResult` with all 25 angles.
+        """
+        from handsym import ik
+
+        return ik.solve_hand(self, targets, q=q, frame=frame, q0=q0, **options)
+
     # ---- workspace (handsym.workspace) ----------------------------------------------------
 
     # ---- export (handsym.export) ----------------------------------------------------------

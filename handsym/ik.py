@@ -36,8 +36,10 @@ Lengths in mm, angles in rad.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cache
+from types import MappingProxyType
 
 import casadi as ca
 import numpy as np
@@ -728,5 +730,70 @@ def _solve_ipopt_one(hand, finger, red, objective, coupled, t, target_given, z0,
                            "on the target from the distance objective", **fin)
 
 
-__all__ = ["IKResult", "IKBatchResult", "METHODS", "OBJECTIVES", "TARGET_FRAMES", "solve",
-           "reduction", "JOINT_NAMES", "N_JOINTS"]
+@dataclass(frozen=True)
+class HandIKResult:
+    """Whole-hand inverse kinematics: all 25 angles, one :class:`IKResult` per target.
+
+    ``q`` (25,) rad: the solved joints of every targeted finger, the given posture elsewhere;
+    ``success`` is True only if every targeted finger succeeded.
+    """
+
+    q: np.ndarray = field(repr=False)
+    results: MappingProxyType  # finger -> IKResult
+    frame: str
+
+    @property
+    def success(self) -> bool:
+        return all(r.success for r in self.results.values())
+
+    @property
+    def distance(self) -> dict[str, float]:
+        """Residual per targeted finger (mm)."""
+        return {f: r.distance for f, r in self.results.items()}
+
+    @property
+    def status(self) -> dict[str, str]:
+        return {f: r.status for f, r in self.results.items()}
+
+    def __str__(self) -> str:
+        return "\n".join(str(r) for r in self.results.values())
+
+
+def solve_hand(hand, targets, q=None, frame: str = "wrist", q0=None, **options) -> HandIKResult:
+    """Inverse kinematics for any subset of the fingertips; see :meth:`Hand.ik_hand`."""
+    if not isinstance(targets, Mapping) or not targets:
+        raise ValueError("targets must be a non-empty mapping {finger: (3,) point in mm}, got "
+                         f"{targets!r}")
+    for f in targets:
+        check_name("finger", f, FINGER_NAMES)
+    if frame not in ("wrist", "world"):
+        check_name("frame (for the whole hand)", frame, ("wrist", "world"))
+    base, _ = (hand.neutral_posture[None], True) if q is None else _as_posture(q, "q")
+    start, _ = (None, True) if q0 is None else _as_posture(q0, "q0")
+    out = np.array(base[0], dtype=float)
+    results = {}
+    for f in FINGER_NAMES:  # a fixed order, whatever the mapping's
+        if f not in targets:
+            continue
+        t = np.asarray(targets[f], dtype=float)
+        if t.shape != (3,):
+            raise ValueError(f"targets[{f!r}] must be one point (3,) in mm, got shape {t.shape}")
+        r = solve(hand, f, t, frame=frame, q0=None if start is None else start[0], **options)
+        out[list(hand.finger_joints(f))] = r.q
+        results[f] = r
+    out.setflags(write=False)
+    return HandIKResult(out, MappingProxyType(results), frame)
+
+
+def _as_posture(q, name):
+    from handsym.hand import as_postures
+
+    Q, single = as_postures(q, name=name)
+    if not single:
+        raise ValueError(f"{name} must be one posture of {N_JOINTS} angles (rad)")
+    return Q, single
+
+
+__all__ = ["IKResult", "IKBatchResult", "HandIKResult", "METHODS", "OBJECTIVES",
+           "TARGET_FRAMES", "solve", "solve_hand", "reduction", "closed_form_abd",
+           "coupled_closed_form", "JOINT_NAMES"]

@@ -50,8 +50,39 @@ def forward_kinematics(hand, out: Path) -> list[str]:
     return lines
 
 
+def inverse_kinematics(hand, out: Path) -> list[str]:
+    """The thesis's Section 6.2 index target (HL = 200) solved three ways; every fingertip of a
+    random posture recovered with ``ik_hand``."""
+    from handsym.hand import Hand
+
+    h200 = Hand(200.0, hand.hb)
+    target = [-7.3, 59.9887, -77.4]  # local frame; z sign per SPEC §10 item 4
+    lines = [f"index, HL 200, target {target} mm (finger base frame):"]
+    rows = {}
+    for label, kw in (("IPOPT, distance (eq. 6.4)", {}),
+                      ("IPOPT, discomfort", {"objective": "discomfort"}),
+                      ("Newton, DIP = 2/3 PIP (Table 6.2)", {"method": "newton",
+                                                             "coupled": True})):
+        r = h200.ik("index", target, frame="local", **kw)
+        rows[label] = {"q_deg": r.q_deg.tolist(), "status": r.status,
+                       "distance_mm": r.distance, "iterations": r.iterations}
+        lines.append(f"  {label:<34} q6..q9 = "
+                     + " ".join(f"{d:6.2f}" for d in r.q_deg)
+                     + f" deg  {r.status}, {r.distance:.1e} mm, {r.iterations} it")
+    q = hand.random_postures(1, rng=7)[0]
+    res = hand.ik_hand(dict(zip(FINGER_NAMES, hand.fingertips(q))))
+    lines.append(f"ik_hand, all five fingertips of a random posture: success {res.success}, "
+                 f"max residual {max(res.distance.values()):.1e} mm")
+    (out / "ik_section_6_2.json").write_text(json.dumps(
+        {"hl_mm": 200.0, "finger": "index", "frame": "local", "target_mm": target,
+         "results": rows}, indent=2))
+    lines.append("wrote ik_section_6_2.json")
+    return lines
+
+
 #: The demo's steps, in order: (title, function).
-STEPS = [("forward kinematics", forward_kinematics)]
+STEPS = [("forward kinematics", forward_kinematics),
+         ("inverse kinematics", inverse_kinematics)]
 
 
 def run(args) -> int:
