@@ -51,8 +51,10 @@ METHODS = ("ipopt", "newton")
 OBJECTIVES = ("distance", "discomfort")
 TARGET_FRAMES = ("wrist", "world", "local")
 
-#: Newton-Raphson: iterations in the generated loop; stop when the residual is below tol/100.
+#: Newton-Raphson: at most this many iterations; stop when the residual is below tol/100.
 NEWTON_MAX_ITERATIONS = 60
+#: Iterations per call of the generated loop (a call costs the same whether they are used).
+NEWTON_CHUNK = 8
 #: Steepest-descent steps are taken while the residual exceeds this fraction of the reach.
 NEWTON_FAR_FRACTION = 0.25
 #: IPOPT iteration limit.
@@ -242,12 +244,27 @@ def _ipopt_solver(finger: str, objective: str, coupled: bool) -> ca.Function:
                      dict(_IPOPT_OPTIONS))
 
 
+def _solve3(A, b):
+    """A⁻¹ b for a symmetric positive-definite 3×3 A, by the adjugate (cheap in SX)."""
+    c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    c11 = A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+    c12 = A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]
+    c22 = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+    adj = ca.vertcat(ca.horzcat(c00, c01, c02), ca.horzcat(c01, c11, c12),
+                     ca.horzcat(c02, c12, c22))
+    return (adj @ b) / det
+
+
 @cache
 def _newton_solver(finger: str, coupled: bool) -> ca.Function:
-    """The Newton-Raphson loop as one CasADi function.
+    """``NEWTON_CHUNK`` Newton-Raphson iterations as one CasADi function (``fold``).
 
-    Inputs: z0 (m), target (3), model parameters, z lower (m), z upper (m), stop (mm), far (mm).
-    Outputs: z, iterations used, the norm of the last step.
+    Inputs: z (m), iterations so far, target (3), model parameters, z lower (m), z upper (m),
+    stop (mm), far (mm). Outputs: z, iterations used (frozen once the residual is below
+    ``stop``), the last step's size (rad), the fingertip at z (mm, model frame).
     """
     red = reduction(finger, coupled)
     n, m = red.E.shape
@@ -266,27 +283,24 @@ def _newton_solver(finger: str, coupled: bool) -> ca.Function:
     J = Jq @ E
     ne = ca.norm_2(e)
     done = ne <= stop
+    is_far = ne > far
     eps = 1e-12
 
-    def newton_step(Jm):
-        # Levenberg-Marquardt: damping proportional to the residual (1 mm² per mm).
-        A = Jm @ Jm.T + (ne + eps) * ca.DM.eye(3)
-        return Jm.T @ ca.solve(A, e)
-
-    def descent_step(Jm):
+    def step_of(Jm):
+        # Far: a steepest-descent (Cauchy) step, as Section 3.6 starts. Near: Newton with
+        # Levenberg-Marquardt damping proportional to the residual (1 mm² per mm), which keeps
+        # the step bounded where the Jacobian is singular and vanishes at the solution.
         g = Jm.T @ e
         Jg = Jm @ g
-        return g * (ca.dot(g, g) / (ca.dot(Jg, Jg) + eps))
+        sd = g * (ca.dot(g, g) / (ca.dot(Jg, Jg) + eps))
+        nr = Jm.T @ _solve3(Jm @ Jm.T + (ne + eps) * ca.DM.eye(3), e)
+        return ca.if_else(is_far, sd, nr)
 
-    def masked(Jm, dz):
-        # Joints at a limit whose step pushes outward leave the step (projected Newton).
-        blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, dz < 0),
-                              ca.logic_and(z >= hi - 1e-12, dz > 0))
-        return Jm @ ca.diag(1 - blocked)
-
-    step = ca.if_else(ne > far, descent_step(J), newton_step(J))
-    Jm = masked(J, step)
-    step = ca.if_else(ne > far, descent_step(Jm), newton_step(Jm))
+    step = step_of(J)
+    # Joints at a limit whose step pushes outward leave the step (projected Newton).
+    blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, step < 0),
+                          ca.logic_and(z >= hi - 1e-12, step > 0))
+    step = step_of(J @ ca.diag(1 - blocked))
     # No step longer than 0.5 rad: keeps the linearisation honest far from the solution.
     scale = ca.fmin(1, 0.5 / (ca.norm_inf(step) + eps))
     z_new = ca.fmin(ca.fmax(z + scale * step, lo), hi)
@@ -295,15 +309,15 @@ def _newton_solver(finger: str, coupled: bool) -> ca.Function:
                        [ca.vertcat(z, it, last), ca.vertcat(t, p, lo, hi, stop, far)],
                        [ca.vertcat(z_next, it + ca.if_else(done, 0, 1),
                                    ca.if_else(done, last, ca.norm_inf(z_next - z)))])
-    loop = body.fold(NEWTON_MAX_ITERATIONS)
-    z0 = ca.SX.sym("z0", m)
-    out = loop(ca.vertcat(z0, 0, 0), ca.vertcat(t, p, lo, hi, stop, far))
-    # The fold's accumulator is (state, N) after fold: take the last column.
-    out = out[:, -1] if out.shape[1] > 1 else out
+    loop = body.fold(NEWTON_CHUNK)
+    z0, it0 = ca.SX.sym("z0", m), ca.SX.sym("it0")
+    out = loop(ca.vertcat(z0, it0, 0), ca.vertcat(t, p, lo, hi, stop, far))
+    tip_end = jac(E @ out[:m] + c, p)[0]
     return ca.Function(f"{finger}_newton{'_coupled' if coupled else ''}",
-                       [z0, t, p, lo, hi, stop, far], [out[:m], out[m], out[m + 1]],
-                       ["z0", "target", "p", "lo", "hi", "stop", "far"],
-                       ["z", "iterations", "last_step"])
+                       [z0, it0, t, p, lo, hi, stop, far],
+                       [out[:m], out[m], out[m + 1], tip_end],
+                       ["z0", "it0", "target", "p", "lo", "hi", "stop", "far"],
+                       ["z", "iterations", "last_step", "fingertip"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -486,14 +500,18 @@ def _starts(hand, finger: str, red: Reduction, lo: np.ndarray, hi: np.ndarray,
 
 
 def _finish(hand, finger, red, z, target_model, target_given, frame, tol, method, objective,
-            coupled, iterations, solver_status, message=""):
+            coupled, iterations, solver_status, message="", tip_model=None):
     """The result for free joints z: distance and limits checked here, not by the solver."""
     idx = list(hand.finger_joints(finger))
     limits = hand.joint_limits[idx]
     q = red.q(z)
     if solver_status != "infeasible_start":
         q = np.clip(q, limits[:, 0], limits[:, 1])  # solver bounds are met to ~1e-9 rad
-    tip_model = _model_tips(hand, finger, reduction(finger, False), q[None])[0]
+    if tip_model is None or solver_status == "infeasible_start":
+        tip_model = _model_tips(hand, finger, reduction(finger, False), q[None])[0]
+    else:  # the solver's own fingertip at z; valid only if clipping did not move q
+        if np.any(q != red.q(z)):
+            tip_model = _model_tips(hand, finger, reduction(finger, False), q[None])[0]
     dist = float(np.linalg.norm(tip_model - target_model))
     in_limits = bool(np.all(q >= limits[:, 0]) and np.all(q <= limits[:, 1]))
     success = dist <= tol and in_limits
@@ -556,21 +574,45 @@ def _distance(hand, finger, red, Z, t):
 
 
 def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
-    """Newton from each row of Z0 (k, m) for each target of T (k, 3)."""
+    """Newton from each row of Z0 (k, m) for each target of T (k, 3), in chunks of
+    ``NEWTON_CHUNK`` iterations until every residual is below tol/100 or the limit is hit.
+
+    Returns z (k, m), iterations (k,), status (k,) and the distances (k,) in mm.
+    """
     F = _newton_solver(finger, coupled)
     _, length = reach(hand, finger)
     k = len(T)
-    z, its, last = F(Z0.T, T.T, hand.parameters(finger), lo, hi, tol / 100.0,
-                     NEWTON_FAR_FRACTION * length) if k == 1 else F.map(k)(
-        Z0.T, T.T, np.tile(hand.parameters(finger)[:, None], (1, k)),
-        np.tile(lo[:, None], (1, k)), np.tile(hi[:, None], (1, k)),
-        np.full((1, k), tol / 100.0), np.full((1, k), NEWTON_FAR_FRACTION * length))
-    Z = np.asarray(z).T.reshape(k, -1)
-    its = np.asarray(its).ravel().astype(int)
-    last = np.asarray(last).ravel()
-    status = np.where(its >= NEWTON_MAX_ITERATIONS,
-                      np.where(last < 1e-10, "converged", "max_iterations"), "converged")
-    return Z, its, status
+    p = hand.parameters(finger)
+    stop, far = tol / 100.0, NEWTON_FAR_FRACTION * length
+    Z = np.array(Z0, dtype=float)
+    its = np.zeros(k)
+    last = np.zeros(k)
+    tips = np.zeros((k, 3))
+    d = np.full(k, np.inf)
+    todo = np.arange(k)
+    while True:
+        if len(todo) == 1:
+            j = todo[0]
+            z, it, ls, tip = F(Z[j], its[j], T[j], p, lo, hi, stop, far)
+        else:
+            z, it, ls, tip = F.map(len(todo))(Z[todo].T, its[todo][None], T[todo].T, p, lo, hi,
+                                              stop, far)
+        Z[todo] = np.asarray(z).T.reshape(len(todo), -1)
+        its[todo] = np.asarray(it).ravel()
+        last[todo] = np.asarray(ls).ravel()
+        tips[todo] = np.asarray(tip).T.reshape(len(todo), 3)
+        d_before = d.copy()
+        d = np.linalg.norm(tips - T, axis=1)
+        # Still iterating: residual above the stop, limit not reached, still moving and still
+        # getting closer (an unreachable target stalls at a local minimum of the distance).
+        active = ((d > stop) & (its < NEWTON_MAX_ITERATIONS) & (last > 1e-13)
+                  & (d < d_before * (1 - 1e-9)))
+        todo = np.flatnonzero(active)
+        if not len(todo):
+            break
+    status = np.where(d <= stop, "converged",
+                      np.where(its >= NEWTON_MAX_ITERATIONS, "max_iterations", "converged"))
+    return Z, its.astype(int), status, d, tips
 
 
 def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "distance",
@@ -646,7 +688,7 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
 
     results = [None] * len(T)
     if method == "newton":
-        Z, its, st = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol)
+        Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol)
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = np.asarray(Q0[k])
@@ -658,22 +700,20 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             results[k] = r
             continue
         if method == "newton":
-            z, it, status = Z[k], int(its[k]), str(st[k])
-            d = _distance(hand, finger, red, z[None], T[k])[0]
+            z, it, status, d, tip = Z[k], int(its[k]), str(st[k]), dist[k], tips[k]
             if d > tol and not out_of_reach[k]:
                 # Retry from several starts in one mapped call; keep the closest.
                 S0 = _starts(hand, finger, red, lo, hi, T[k])
-                Zs, its_s, st_s = _run_newton(hand, finger, red, coupled,
-                                              np.tile(T[k], (len(S0), 1)), S0, lo, hi, tol)
-                ds = _distance(hand, finger, red, Zs, T[k])
+                Zs, its_s, st_s, ds, tps = _run_newton(
+                    hand, finger, red, coupled, np.tile(T[k], (len(S0), 1)), S0, lo, hi, tol)
                 b = int(np.argmin(ds))
                 if ds[b] < d:
-                    z, status = Zs[b], str(st_s[b])
+                    z, status, tip = Zs[b], str(st_s[b]), tps[b]
                 it += int(its_s.sum())
             if status == "max_iterations" and out_of_reach[k]:
                 status = "unreachable"  # provably: farther than the chain's full length
             results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
-                                 iterations=it, solver_status=status, **common)
+                                 iterations=it, solver_status=status, tip_model=tip, **common)
         else:
             results[k] = _solve_ipopt_one(hand, finger, red, objective, coupled, T[k],
                                           targets[k], Z0[k], lo, hi, w, frame, tol,
