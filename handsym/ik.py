@@ -669,11 +669,11 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             raise ValueError(f"q0 must be one posture or one per target ({len(T)}), "
                              f"got {len(Q0)}")
         Q0 = np.broadcast_to(Q0, (len(T), n))
-        bad = (Q0 < limits[:, 0] - 1e-12) | (Q0 > limits[:, 1] + 1e-12)
-        if coupled:
-            bad |= np.abs(red.q(red.z(Q0)) - Q0) > 1e-9
-        infeasible = bad.any(axis=1)
-        Z0 = np.clip(red.z(Q0), lo, hi)
+        # With couplings, q0's dependent joints are ignored (they follow the free ones, as the
+        # thesis's Table 6.2 leaves them out); the free ones must keep every joint in range.
+        Zs = red.z(Q0)
+        infeasible = ((Zs < lo - 1e-12) | (Zs > hi + 1e-12)).any(axis=1)
+        Z0 = np.clip(Zs, lo, hi)
 
     held = [red.free.index(FINGERS[finger].joints.index(name)) for name in hold]
     if held and len(Z0) > 1 and np.ptp(Z0[:, held], axis=0).max() > 0:
@@ -691,11 +691,11 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
         Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol)
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
-            q_start = np.asarray(Q0[k])
+            q_start = red.q(Zs[k])
             r = _finish(hand, finger, reduction(finger, False), q_start, T[k], targets[k],
                         frame, tol, iterations=0, solver_status="infeasible_start",
-                        message="q0 is outside the joint limits"
-                        + (" or violates the couplings" if coupled else "")
+                        message="q0 puts a joint outside its limits"
+                        + (" (with the couplings applied)" if coupled else "")
                         + "; nothing was solved", **common)
             results[k] = r
             continue

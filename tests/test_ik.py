@@ -7,7 +7,7 @@ import pytest
 
 from handsym.hand import Hand
 from handsym.ik import IKBatchResult, IKResult
-from handsym.model import FINGER_NAMES
+from handsym.model import COUPLINGS, FINGER_NAMES
 
 METHODS = ("ipopt", "newton")
 
@@ -52,6 +52,7 @@ def test_unreachable_never_succeeds(hand, finger, method):
         origin + 10.0 * (tip0 - origin),  # beyond full reach
         origin + 40.0 * back,  # behind the palm, toward the wrist
         [0.0, 0.0, 0.0],  # the wrist origin
+        origin,  # the chain's own origin (its first joint)
         origin + [0.0, 0.0, 60.0],  # dorsal: fingers cannot hyper-extend that far
     ])
     batch = hand.ik(finger, targets, method=method)
@@ -84,3 +85,236 @@ def test_single_result_fields(hand):
     assert isinstance(r, IKResult)
     assert r.q.shape == (4,) and r.iterations > 0
     assert r.success and r.distance <= 1e-6 and np.allclose(r.fingertip, t, atol=1e-6)
+
+
+# ---- couplings -------------------------------------------------------------------------------
+
+def _coupled_postures(hand, finger, n, rng):
+    from handsym.ik import reduction
+
+    red = reduction(finger, True)
+    idx = list(hand.finger_joints(finger))
+    lo, hi = red.bounds(hand.joint_limits[idx])
+    Z = lo + (hi - lo) * np.random.default_rng(rng).random((n, len(lo)))
+    return red.q(Z)
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("finger", FINGER_NAMES)
+def test_couplings_hold(hand, finger, method):
+    Q = _coupled_postures(hand, finger, 10, rng=FINGER_NAMES.index(finger))
+    T = hand.fingertip(finger, Q)
+    batch = hand.ik(finger, T, method=method, coupled=True)
+    chain = list(hand.finger_joints(finger))
+    names = [hand.joint_names[i] for i in chain]
+    for r in batch:
+        assert r.success, str(r)
+        for cp in COUPLINGS:
+            if cp.dependent in names:
+                qd = r.q[names.index(cp.dependent)]
+                qi = r.q[names.index(cp.independent)]
+                assert qd == pytest.approx(cp.gain * (qi - cp.offset), abs=1e-12)
+
+
+def test_coupled_closed_form_matches_numeric(hand):
+    from handsym.ik import coupled_closed_form
+
+    for finger in ("index", "middle"):
+        Q = _coupled_postures(hand, finger, 20, rng=5)
+        for q in Q:
+            t = hand.fingertip(finger, q)
+            sols = coupled_closed_form(hand, finger, t)
+            assert len(sols) >= 1
+            for s in sols:
+                assert np.linalg.norm(hand.fingertip(finger, s) - t) < 1e-7
+                assert s[3] == pytest.approx(2 / 3 * s[2], abs=1e-12)
+            numeric = hand.ik(finger, t, coupled=True, method="newton",
+                              q0=hand.neutral_posture).q
+            assert any(np.allclose(s, numeric, atol=1e-6) for s in sols)
+
+
+# ---- the closed-form ab/ad angle ---------------------------------------------------------------
+
+@pytest.mark.parametrize("finger", ("index", "middle"))
+def test_closed_form_abd_equals_numeric(hand, finger):
+    from handsym.ik import closed_form_abd
+
+    Q = hand.random_postures(50, rng=11)
+    T = hand.fingertip(finger, Q)
+    q_abd = closed_form_abd(hand, finger, T)
+    k = hand.finger_joints(finger)[0]
+    # independent: the numeric IK (IPOPT, from a start with the ab/ad at 0 deg)
+    numeric = hand.ik(finger, T, q0=np.zeros(25) + hand.joint_limits[:, 0].clip(0)).q[:, 0]
+    assert np.allclose(q_abd, Q[:, k], atol=1e-9)
+    assert np.allclose(numeric, q_abd, atol=1e-7)
+    # and the thesis's own formula in the base frame: tan q = -dx/dy
+    B = hand.base_transform(finger)
+    D = (T - B[:3, 3]) @ B[:3, :3]
+    assert np.allclose(np.tan(q_abd), -D[:, 0] / D[:, 1], rtol=1e-9, atol=1e-12)
+
+
+def test_closed_form_abd_rejects_fingers_without_one(hand):
+    from handsym.ik import closed_form_abd
+
+    with pytest.raises(ValueError, match="closed form"):
+        closed_form_abd(hand, "ring", [0.0, 150.0, -40.0])
+
+
+# ---- frames, sides, options --------------------------------------------------------------------
+
+def test_local_and_world_frames(hand):
+    q = hand.random_postures(1, rng=3)[0]
+    t_wrist = hand.fingertip("middle", q)
+    B = hand.base_transform("middle")
+    t_local = (t_wrist - B[:3, 3]) @ B[:3, :3]
+    r = hand.ik("middle", t_local, frame="local")
+    assert r.success and np.allclose(r.fingertip, t_local, atol=1e-6)
+    W = np.eye(4)
+    W[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
+    W[:3, 3] = [100.0, -20.0, 5.0]
+    hw = hand.with_wrist_pose(W)
+    t_world = W[:3, :3] @ t_wrist + W[:3, 3]
+    r = hw.ik("middle", t_world, frame="world")
+    assert r.success
+    q2 = hand.neutral_posture.copy()
+    q2[list(hand.finger_joints("middle"))] = r.q
+    assert np.linalg.norm(hw.fingertip("middle", q2, frame="world") - t_world) < 1e-6
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_left_hand(method):
+    left = Hand(180.0, 85.0, side="left")
+    Q = left.random_postures(5, rng=2)
+    for finger in ("thumb", "index", "small"):
+        T = left.fingertip(finger, Q)
+        assert T[:, 0].mean() != 0
+        b = left.ik(finger, T, method=method)
+        assert b.all_success
+        Qs = np.tile(left.neutral_posture, (5, 1))
+        Qs[:, list(left.finger_joints(finger))] = b.q
+        assert np.abs(left.fingertip(finger, Qs) - T).max() < 1e-6
+
+
+def test_infeasible_start(hand):
+    q0 = hand.neutral_posture.copy()
+    k = hand.finger_joints("index")[1]
+    q0[k] = np.radians(120)  # MCP flexion beyond 80 deg
+    r = hand.ik("index", hand.fingertip("index", hand.neutral_posture), q0=q0)
+    assert r.status == "infeasible_start" and not r.success and r.iterations == 0
+
+
+def test_hold_keeps_the_joint(hand):
+    q0 = np.radians([0.0, 30.0, 30.0, 10.0])
+    t = hand.fingertip("index", np.radians([5.0, 40.0, 30.0, -5.0]))
+    for method in METHODS:
+        r = hand.ik("index", t, q0=q0, hold="index_pip_flex", method=method)
+        assert r.success and r.q[2] == pytest.approx(np.radians(30.0), abs=1e-12)
+
+
+def test_bad_options(hand):
+    t = hand.fingertip("index", hand.neutral_posture)
+    with pytest.raises(ValueError, match="discomfort"):
+        hand.ik("index", t, method="newton", objective="discomfort")
+    with pytest.raises(ValueError, match="weights"):
+        hand.ik("index", t, objective="discomfort", weights=[1, 2])
+    with pytest.raises(ValueError, match="tol"):
+        hand.ik("index", t, tol=-1)
+    with pytest.raises(ValueError, match="frame"):
+        hand.ik("index", t, frame="palm")
+    with pytest.raises(ValueError, match="unknown joint to hold"):
+        hand.ik("index", t, hold="ring_pip_flex")
+
+
+# ---- discomfort ----------------------------------------------------------------------------------
+
+def test_discomfort_on_target_and_start_independent(hand):
+    rng = np.random.default_rng(8)
+    for finger in FINGER_NAMES:
+        q = hand.random_postures(1, rng)[0]
+        t = hand.fingertip(finger, q)
+        answers = []
+        for q0 in hand.random_postures(4, rng):
+            r = hand.ik(finger, t, objective="discomfort", q0=q0)
+            assert r.success, str(r)
+            answers.append(r.q)
+        ref = hand.ik(finger, t, objective="discomfort")
+        assert all(np.allclose(a, ref.q, atol=1e-4) for a in answers), finger
+        # no other posture on the target is more comfortable: compare with the distance one
+        idx = list(hand.finger_joints(finger))
+        lim = hand.joint_limits[idx]
+
+        def cost(qq, idx=idx, lim=lim):
+            return float(np.sum(((qq - hand.neutral_posture[idx]) / (lim[:, 1] - lim[:, 0]))**2))
+
+        other = hand.ik(finger, t, q0=q)
+        assert cost(ref.q) <= cost(other.q) + 1e-9
+
+
+def test_discomfort_unreachable_falls_back(hand):
+    r = hand.ik("index", [0.0, 400.0, 0.0], objective="discomfort")
+    assert not r.success and r.status == "unreachable"
+    assert "closest reachable" in r.message
+    closest = hand.ik("index", [0.0, 400.0, 0.0])
+    assert r.distance == pytest.approx(closest.distance, abs=1e-6)
+
+
+def test_discomfort_weights_pull_toward_neutral(hand):
+    t = hand.fingertip("index", np.radians([10.0, 50.0, 40.0, 20.0]))
+    idx = list(hand.finger_joints("index"))
+    base = hand.ik("index", t, objective="discomfort")
+    heavy = hand.ik("index", t, objective="discomfort", weights=[1, 1, 1, 100])
+    assert heavy.success
+    dn = abs(heavy.q[3] - hand.neutral_posture[idx][3])
+    assert dn < abs(base.q[3] - hand.neutral_posture[idx][3])
+
+
+# ---- whole hand ------------------------------------------------------------------------------
+
+def test_ik_hand_subset_keeps_other_fingers(hand):
+    q_true = hand.random_postures(1, rng=4)[0]
+    tips = hand.fingertips(q_true)
+    keep = hand.random_postures(1, rng=5)[0]
+    res = hand.ik_hand({"thumb": tips[0], "ring": tips[3]}, q=keep)
+    assert res.success and set(res.results) == {"thumb", "ring"}
+    got = hand.fingertips(res.q)
+    assert np.abs(got[[0, 3]] - tips[[0, 3]]).max() < 1e-6
+    others = [i for f in ("index", "middle", "small") for i in hand.finger_joints(f)]
+    assert np.array_equal(res.q[others], keep[others])
+    default = hand.ik_hand({"index": tips[1]})
+    rest = [i for i in range(25) if i not in hand.finger_joints("index")]
+    assert np.array_equal(default.q[rest], hand.neutral_posture[rest])
+
+
+def test_ik_hand_world_and_errors(hand):
+    W = np.eye(4)
+    W[:3, 3] = [10.0, 20.0, 30.0]
+    hw = hand.with_wrist_pose(W)
+    q = hand.random_postures(1, rng=6)[0]
+    tips = hw.fingertips(q, frame="world")
+    res = hw.ik_hand(dict(zip(FINGER_NAMES, tips)), frame="world")
+    assert res.success
+    assert np.abs(hw.fingertips(res.q, frame="world") - tips).max() < 1e-6
+    with pytest.raises(ValueError, match="unknown finger"):
+        hand.ik_hand({"pinky": [0, 0, 0]})
+    with pytest.raises(ValueError, match="non-empty mapping"):
+        hand.ik_hand({})
+    unreachable = hand.ik_hand({"index": [0.0, 500.0, 0.0], "thumb": tips[0] - W[:3, 3]})
+    assert not unreachable.success and unreachable.status["index"] == "unreachable"
+
+
+# ---- CLI ----------------------------------------------------------------------------------
+
+def test_cli_ik(capsys):
+    import json
+
+    from handsym.cli import main
+
+    assert main(["ik", "--finger", "index", "--target", "-7.3", "59.9887", "-77.4",
+                 "--frame", "local", "--hl", "200", "--coupled", "--method", "newton",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["success"] and out["status"] == "converged"
+    assert out["q_deg"]["index_pip_flex"] == pytest.approx(20.13, abs=0.01)
+    assert main(["ik", "--finger", "index", "--target", "0", "500", "0"]) == 1
+    assert "unreachable" in capsys.readouterr().out
+    assert main(["ik", "--finger", "index", "--target", "0", "nan", "0"]) == 2
