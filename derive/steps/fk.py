@@ -99,13 +99,17 @@ def thesis_symbol_names(fs: sy.FingerSymbols) -> dict:
 
 
 def latex_forms() -> dict:
-    """Closed forms of each fingertip in its base frame, as LaTeX (grouped by length)."""
+    """Closed forms of each fingertip in its base frame (grouped by segment length).
+
+    Per finger: LaTeX in the thesis's notation, and the same expression as SymPy text (so a
+    notebook can evaluate it without running the derivation).
+    """
     out = {}
     for f in FINGER_NAMES:
         fs = sy.finger_symbols(f)
         tip = sy.fingertip_local(f)
         names = thesis_symbol_names(fs)
-        rows = []
+        rows, exprs = [], []
         for e in tip:
             grouped = sp.collect(sp.expand(e), list(fs.lengths.values()), evaluate=False)
             terms = []
@@ -113,8 +117,13 @@ def latex_forms() -> dict:
                 if length in grouped:
                     coeff = sp.factor_terms(sy.to_trig(grouped[length], fs))
                     terms.append(length * sp.trigsimp(coeff))
-            rows.append(sp.latex(sp.Add(*terms), order="none", symbol_names=names))
-        out[f] = {"frame": "finger base frame", "x": rows[0], "y": rows[1], "z": rows[2]}
+            closed = sp.Add(*terms)
+            rows.append(sp.latex(closed, order="none", symbol_names=names))
+            exprs.append(sp.sstr(closed, order="lex"))
+        out[f] = {"frame": "finger base frame", "latex": dict(zip("xyz", rows)),
+                  "sympy": dict(zip("xyz", exprs)),
+                  "symbols": {"lengths": {seg: sym.name for seg, sym in fs.lengths.items()},
+                              "q": [q.name for q in fs.q]}}
     return out
 
 
