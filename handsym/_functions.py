@@ -14,7 +14,12 @@ import casadi as ca
 @cache
 def _index() -> dict[str, object]:
     """Function name -> the generated module that builds it."""
-    gen = importlib.import_module("handsym._generated")
+    try:
+        gen = importlib.import_module("handsym._generated")
+    except ModuleNotFoundError as exc:  # e.g. running from a checkout that was never installed
+        raise ModuleNotFoundError(
+            "handsym's generated functions (handsym._generated) are not installed: install the "
+            "package (`pip install -e .` in the repository) or run `python -m derive`") from exc
     index = {}
     for mod_name in gen.MODULES:
         mod = importlib.import_module(f"handsym._generated.{mod_name}")
