@@ -262,9 +262,11 @@ def _solve3(A, b):
 def _newton_solver(finger: str, coupled: bool) -> ca.Function:
     """``NEWTON_CHUNK`` Newton-Raphson iterations as one CasADi function (``fold``).
 
-    Inputs: z (m), iterations so far, target (3), model parameters, z lower (m), z upper (m),
-    stop (mm), far (mm). Outputs: z, iterations used (frozen once the residual is below
-    ``stop``), the last step's size (rad), the fingertip at z (mm, model frame).
+    Input, packed in one vector: z (m), iterations so far, target (3), model parameters,
+    z lower (m), z upper (m), stop (mm), far (mm), use_cf (1: replace z[0] by the closed-form
+    ab/ad angle, index and middle only). Output, packed: z, iterations used (frozen
+    once the residual is below ``stop``), the last step's size (rad), the fingertip at z (mm,
+    model frame).
     """
     red = reduction(finger, coupled)
     n, m = red.E.shape
@@ -296,10 +298,11 @@ def _newton_solver(finger: str, coupled: bool) -> ca.Function:
         nr = Jm.T @ _solve3(Jm @ Jm.T + (ne + eps) * ca.DM.eye(3), e)
         return ca.if_else(is_far, sd, nr)
 
-    step = step_of(J)
-    # Joints at a limit whose step pushes outward leave the step (projected Newton).
-    blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, step < 0),
-                          ca.logic_and(z >= hi - 1e-12, step > 0))
+    # Joints at a limit that the descent direction Jᵀe pushes outward leave the step
+    # (projected Newton; the active set of the projected-gradient method).
+    g = J.T @ e
+    blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, g < 0),
+                          ca.logic_and(z >= hi - 1e-12, g > 0))
     step = step_of(J @ ca.diag(1 - blocked))
     # No step longer than 0.5 rad: keeps the linearisation honest far from the solution.
     scale = ca.fmin(1, 0.5 / (ca.norm_inf(step) + eps))
@@ -310,14 +313,29 @@ def _newton_solver(finger: str, coupled: bool) -> ca.Function:
                        [ca.vertcat(z_next, it + ca.if_else(done, 0, 1),
                                    ca.if_else(done, last, ca.norm_inf(z_next - z)))])
     loop = body.fold(NEWTON_CHUNK)
-    z0, it0 = ca.SX.sym("z0", m), ca.SX.sym("it0")
-    out = loop(ca.vertcat(z0, it0, 0), ca.vertcat(t, p, lo, hi, stop, far))
+    z0, it0, use_cf = ca.SX.sym("z0", m), ca.SX.sym("it0"), ca.SX.sym("use_cf")
+    z_start = z0
+    if finger in CLOSED_FORM_FINGERS:
+        # The closed-form ab/ad angle (tan q = -dx/dy) as the start of the first joint, computed
+        # inside the function: one call from Python instead of two.
+        bx, by, bz, yaw = p[-4], p[-3], p[-2], p[-1]
+        rel = t - ca.vertcat(bx, by, bz)
+        d_local = ca.vertcat(ca.cos(yaw) * rel[0] + ca.sin(yaw) * rel[1],
+                             -ca.sin(yaw) * rel[0] + ca.cos(yaw) * rel[1], rel[2])
+        roots = _functions.function(f"{finger}_abd_roots")(d_local)
+        roots = ca.atan2(ca.sin(roots), ca.cos(roots))  # wrapped to (-pi, pi]
+        outside = ca.fmax(lo[0] - roots, 0) + ca.fmax(roots - hi[0], 0)
+        best = ca.if_else(outside[0] <= outside[1], roots[0], roots[1])
+        best = ca.fmin(ca.fmax(best, lo[0]), hi[0])
+        z_start = ca.vertcat(ca.if_else(use_cf, best, z0[0]), z0[1:])
+    out = loop(ca.vertcat(z_start, it0, 0), ca.vertcat(t, p, lo, hi, stop, far))
     tip_end = jac(E @ out[:m] + c, p)[0]
+    # One packed input and output: each argument of a call from Python costs a conversion.
     return ca.Function(f"{finger}_newton{'_coupled' if coupled else ''}",
-                       [z0, it0, t, p, lo, hi, stop, far],
-                       [out[:m], out[m], out[m + 1], tip_end],
-                       ["z0", "it0", "target", "p", "lo", "hi", "stop", "far"],
-                       ["z", "iterations", "last_step", "fingertip"])
+                       [ca.vertcat(z0, it0, t, p, lo, hi, stop, far, use_cf)],
+                       [ca.vertcat(out[:m], out[m], out[m + 1], tip_end)],
+                       ["z0_it0_target_p_lo_hi_stop_far_usecf"],
+                       ["z_iterations_laststep_fingertip"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -573,17 +591,24 @@ def _distance(hand, finger, red, Z, t):
     return np.linalg.norm(_model_tips(hand, finger, red, Z) - t, axis=1)
 
 
-def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
+def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol, closed_form=False):
     """Newton from each row of Z0 (k, m) for each target of T (k, 3), in chunks of
     ``NEWTON_CHUNK`` iterations until every residual is below tol/100 or the limit is hit.
 
     Returns z (k, m), iterations (k,), status (k,) and the distances (k,) in mm.
     """
     F = _newton_solver(finger, coupled)
-    _, length = reach(hand, finger)
+    length = _setup(hand, finger, bool(coupled)).length
     k = len(T)
     p = hand.parameters(finger)
     stop, far = tol / 100.0, NEWTON_FAR_FRACTION * length
+    m = Z0.shape[1]
+    fixed = np.r_[p, lo, hi, stop, far, float(closed_form)]
+    X = np.empty((k, m + 4 + len(fixed)))
+    X[:, :m] = Z0
+    X[:, m] = 0.0
+    X[:, m + 1:m + 4] = T
+    X[:, m + 4:] = fixed
     Z = np.array(Z0, dtype=float)
     its = np.zeros(k)
     last = np.zeros(k)
@@ -592,15 +617,16 @@ def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
     todo = np.arange(k)
     while True:
         if len(todo) == 1:
-            j = todo[0]
-            z, it, ls, tip = F(Z[j], its[j], T[j], p, lo, hi, stop, far)
+            out = np.asarray(F(X[todo[0]])).reshape(1, -1)
         else:
-            z, it, ls, tip = F.map(len(todo))(Z[todo].T, its[todo][None], T[todo].T, p, lo, hi,
-                                              stop, far)
-        Z[todo] = np.asarray(z).T.reshape(len(todo), -1)
-        its[todo] = np.asarray(it).ravel()
-        last[todo] = np.asarray(ls).ravel()
-        tips[todo] = np.asarray(tip).T.reshape(len(todo), 3)
+            out = np.asarray(F.map(len(todo))(X[todo].T)).T
+        Z[todo] = out[:, :m]
+        its[todo] = out[:, m]
+        last[todo] = out[:, m + 1]
+        tips[todo] = out[:, m + 2:m + 5]
+        X[todo, :m] = Z[todo]
+        X[todo, m] = its[todo]
+        X[todo, -1] = 0.0  # the closed-form start applies to the first chunk only
         d_before = d.copy()
         d = np.linalg.norm(tips - T, axis=1)
         # Still iterating: residual above the stop, limit not reached, still moving and still
@@ -613,6 +639,35 @@ def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
     status = np.where(d <= stop, "converged",
                       np.where(its >= NEWTON_MAX_ITERATIONS, "max_iterations", "converged"))
     return Z, its.astype(int), status, d, tips
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """What one (hand, finger, coupled) solve needs that does not depend on the target."""
+
+    red: Reduction
+    idx: list
+    limits: np.ndarray  # (n, 2)
+    lo: np.ndarray  # bounds on the free joints
+    hi: np.ndarray
+    origin: np.ndarray  # the chain's first joint, model frame
+    length: float  # sum of the segment lengths
+    z_neutral: np.ndarray
+
+
+def _setup(hand, finger: str, coupled: bool) -> _Setup:
+    # A per-Hand memo: a Hand never changes, so neither does this.
+    memo = hand.__dict__.setdefault("_ik_setup", {})
+    key = (finger, coupled)
+    if key not in memo:
+        red = reduction(finger, coupled)
+        idx = list(hand.finger_joints(finger))
+        limits = hand.joint_limits[idx]
+        lo, hi = red.bounds(limits)
+        origin, length = reach(hand, finger)
+        memo[key] = _Setup(red, idx, limits, lo, hi, origin, length,
+                           np.clip(red.z(hand.neutral_posture[idx]), lo, hi))
+    return memo[key]
 
 
 def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "distance",
@@ -635,11 +690,9 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a positive distance in mm, got {tol!r}")
     targets, single = _as_targets(target)
-    red = reduction(finger, bool(coupled))
-    idx = list(hand.finger_joints(finger))
+    su = _setup(hand, finger, bool(coupled))
+    red, idx, lo, hi = su.red, su.idx, su.lo, su.hi
     n = len(idx)
-    limits = hand.joint_limits[idx]
-    lo, hi = red.bounds(limits)
     w = np.ones(n)
     if weights is not None:
         if objective != "discomfort":
@@ -658,10 +711,12 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
 
     # The start: q0 (the finger's n angles or all 25), else the neutral posture.
     infeasible = None
+    closed_form_in_newton = False
     if q0 is None:
-        Z0 = np.tile(red.z(hand.neutral_posture[idx]), (len(T), 1))
-        Z0 = np.clip(Z0, lo, hi)
-        if not hold:
+        Z0 = np.tile(su.z_neutral, (len(T), 1))
+        if method == "newton" and not coupled and not hold:
+            closed_form_in_newton = finger in CLOSED_FORM_FINGERS  # done inside the function
+        elif not hold:
             Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
     else:
         Q0, _ = hand._finger_q(finger, q0)
@@ -677,18 +732,18 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
 
     held = [red.free.index(FINGERS[finger].joints.index(name)) for name in hold]
     if held and len(Z0) > 1 and np.ptp(Z0[:, held], axis=0).max() > 0:
-        raise ValueError("hold needs one start posture q0 for every target")
+        raise ValueError("hold needs the same start value of the held joints for every target")
     if held:
         # A held joint is a variable whose bounds are both its start value.
         lo, hi = lo.copy(), hi.copy()
         lo[held] = hi[held] = Z0[0, held]
-    origin, length = reach(hand, finger)
-    out_of_reach = np.linalg.norm(T - origin, axis=1) > length * (1 + 1e-9)
+    out_of_reach = np.linalg.norm(T - su.origin, axis=1) > su.length * (1 + 1e-9)
     common = dict(method=method, objective=objective, coupled=bool(coupled))
 
     results = [None] * len(T)
     if method == "newton":
-        Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol)
+        Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol,
+                                             closed_form=closed_form_in_newton)
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = red.q(Zs[k])
