@@ -20,8 +20,9 @@ Two solvers, both on the generated fingertip and Jacobian functions:
   steepest-descent steps while the fingertip is far from the target, Levenberg-Marquardt damped
   (damping ∝ residual, so it vanishes at the solution and the convergence stays quadratic) where
   the Jacobian is singular, and projected onto the joint limits (joints pushed against a limit
-  drop out of the step). The whole iteration is one CasADi function (``fold``), so a solve is a
-  single call; batches are one mapped call.
+  drop out of the step). The iteration is a generated CasADi function (``fold`` of
+  ``NEWTON_CHUNK`` steps, called again while a target is still converging), so a solve is
+  usually one call; batches are one mapped call per chunk.
 
 Couplings (eqs. 6.1-6.3, ``coupled=True``) are eliminated: the dependent joint is written in
 terms of its independent one, and the dependent joint's limits become limits of the independent
@@ -45,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from handsym import _functions
-from handsym.model import COUPLINGS, FINGER_NAMES, FINGERS, JOINT_NAMES, N_JOINTS, check_name
+from handsym.model import COUPLINGS, FINGER_NAMES, FINGERS, N_JOINTS, check_name
 
 METHODS = ("ipopt", "newton")
 OBJECTIVES = ("distance", "discomfort")
@@ -501,8 +502,7 @@ def reach(hand, finger: str) -> tuple[np.ndarray, float]:
     return origin, float(sum(hand.model.segment_lengths[finger][s] for s in chain.segments))
 
 
-def _starts(hand, finger: str, red: Reduction, lo: np.ndarray, hi: np.ndarray,
-            target: np.ndarray) -> np.ndarray:
+def _starts(hand, finger: str, red: Reduction, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Deterministic start points (k, m) for retries: neutral, mid-range, spread postures; the
     ab/ad joint aimed at the target."""
     idx = list(hand.finger_joints(finger))
@@ -540,20 +540,16 @@ def _finish(hand, finger, red, z, target_model, target_given, frame, tol, method
         if not message:
             message = (f"target not reached: the closest posture found leaves the fingertip "
                        f"{dist:.4g} mm away")
-    else:
+    elif solver_status in ("max_iterations", "infeasible_start"):
         status = solver_status
+    else:  # IPOPT's other failures (e.g. restoration failed) say nothing about reachability
+        status = "solver_failed"
+        message = message or f"the solver failed ({solver_status}); fingertip {dist:.4g} mm away"
     q.setflags(write=False)
     tip_frame = from_model_frame(hand, finger, tip_model[None], frame)[0]
     return IKResult(finger, q, success, dist, status, int(iterations), method, objective,
                     bool(coupled), frame, np.array(target_given, dtype=float), tip_frame,
                     float(tol), message)
-
-
-def q_full(hand, finger: str, q_finger: np.ndarray) -> np.ndarray:
-    """25 angles: the neutral posture with the finger's joints replaced."""
-    q = np.array(hand.neutral_posture, dtype=float)
-    q[list(hand.finger_joints(finger))] = q_finger
-    return q
 
 
 def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
@@ -758,7 +754,7 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             z, it, status, d, tip = Z[k], int(its[k]), str(st[k]), dist[k], tips[k]
             if d > tol and not out_of_reach[k]:
                 # Retry from several starts in one mapped call; keep the closest.
-                S0 = _starts(hand, finger, red, lo, hi, T[k])
+                S0 = _starts(hand, finger, red, lo, hi)
                 Zs, its_s, st_s, ds, tps = _run_newton(
                     hand, finger, red, coupled, np.tile(T[k], (len(S0), 1)), S0, lo, hi, tol)
                 b = int(np.argmin(ds))
@@ -782,7 +778,7 @@ def _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol, out_of_reach):
     d = _distance(hand, finger, red, z[None], t)[0]
     if d > tol and not out_of_reach:
         # A local minimum of the distance or a stall: retry from other starts, keep the closest.
-        for s in _starts(hand, finger, red, lo, hi, t):
+        for s in _starts(hand, finger, red, lo, hi):
             zs, its, sts = _run_ipopt(hand, finger, red, "distance", coupled, t, s, lo, hi, w)
             it += its
             ds = _distance(hand, finger, red, zs[None], t)[0]
@@ -891,4 +887,4 @@ def _as_posture(q, name):
 
 __all__ = ["IKResult", "IKBatchResult", "HandIKResult", "METHODS", "OBJECTIVES",
            "TARGET_FRAMES", "solve", "solve_hand", "reduction", "closed_form_abd",
-           "coupled_closed_form", "JOINT_NAMES"]
+           "coupled_closed_form"]

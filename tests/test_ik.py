@@ -318,3 +318,31 @@ def test_cli_ik(capsys):
     assert main(["ik", "--finger", "index", "--target", "0", "500", "0"]) == 1
     assert "unreachable" in capsys.readouterr().out
     assert main(["ik", "--finger", "index", "--target", "0", "nan", "0"]) == 2
+
+
+# ---- the Section 3.5 elimination (derive/steps/ik.py) ---------------------------------------
+
+@pytest.mark.parametrize("finger", FINGER_NAMES)
+def test_elimination_equations_hold_at_random_postures(hand, finger):
+    """Every element equation, left = right, at fingertips of random postures (base frame)."""
+    import sympy as sp
+
+    from derive import symbolic as sy
+    from derive.steps.ik import _target_symbols, elimination_levels
+
+    fs = sy.finger_symbols(finger)
+    dsyms = _target_symbols()
+    B = hand.base_transform(finger)
+    lengths = hand.model.segment_lengths[finger]
+    for q in hand.random_postures(3, rng=21):
+        d = (hand.fingertip(finger, q) - B[:3, 3]) @ B[:3, :3]
+        qf = q[list(hand.finger_joints(finger))]
+        sub = {fs.lengths[s]: lengths[s] for s in fs.chain.segments}
+        sub.update({c: np.cos(v) for c, v in zip(fs.c, qf)})
+        sub.update({s: np.sin(v) for s, v in zip(fs.s, qf)})
+        sub.update(dict(zip(dsyms, d)))
+        for lev in elimination_levels(finger):
+            for i in range(3):
+                left = float(sp.N(lev["left"][i].xreplace(sub)))
+                right = float(sp.N(lev["right"][i].xreplace(sub)))
+                assert left == pytest.approx(right, abs=1e-9), (lev["k"], i)
