@@ -68,6 +68,10 @@ _IPOPT_OPTIONS = {
     # A zero-residual target must be met to ~1e-9 mm; this keeps IPOPT from stopping early.
     "ipopt.acceptable_iter": 0,
 }
+#: IPOPT results closer than this (mm) but not on the target get a projected Newton polish,
+#: which drives the residual below 1e-2 * _POLISH_TOL.
+_POLISH_BELOW_MM = 1e-2
+_POLISH_TOL = 1e-8
 _IPOPT_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _IPOPT_INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
                      "Local_Infeasibility", "Search_Direction_Becomes_Too_Small")
@@ -572,7 +576,18 @@ def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
     status = ("converged" if rs in _IPOPT_CONVERGED else
               "max_iterations" if rs == "Maximum_Iterations_Exceeded" else
               "infeasible" if rs in _IPOPT_INFEASIBLE else "solver_failed")
-    return np.clip(z, lo, hi), int(stats["iter_count"]), status
+    z = np.clip(z, lo, hi)
+    iterations = int(stats["iter_count"])
+    # An interior-point iterate stays a hair inside its bounds: a target whose posture has
+    # joints exactly at their limits (a fully extended finger) ends up ~1e-6 mm short after the
+    # clip. A few projected Newton steps from there land on it exactly.
+    d = _distance(hand, finger, red, z[None], t)[0]
+    if _POLISH_BELOW_MM > d > 1e-2 * _POLISH_TOL:
+        Zp, its, _, dp, _ = _run_newton(hand, finger, red, coupled, t[None], z[None], lo, hi,
+                                        _POLISH_TOL)
+        if dp[0] < d:
+            z, iterations = Zp[0], iterations + int(its[0])
+    return z, iterations, status
 
 
 def _model_tips(hand, finger, red, Z):

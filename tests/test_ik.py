@@ -346,3 +346,29 @@ def test_elimination_equations_hold_at_random_postures(hand, finger):
                 left = float(sp.N(lev["left"][i].xreplace(sub)))
                 right = float(sp.N(lev["right"][i].xreplace(sub)))
                 assert left == pytest.approx(right, abs=1e-9), (lev["k"], i)
+
+
+# ---- properties --------------------------------------------------------------------------------
+
+def test_round_trip_property(hand):
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    @settings(max_examples=40, deadline=None, derandomize=True)
+    @given(st.sampled_from(FINGER_NAMES), st.sampled_from(METHODS),
+           st.lists(st.floats(0.0, 1.0), min_size=6, max_size=6), st.booleans())
+    def check(finger, method, fractions, coupled):
+        from handsym.ik import reduction
+
+        red = reduction(finger, coupled)
+        idx = list(hand.finger_joints(finger))
+        lo, hi = red.bounds(hand.joint_limits[idx])
+        z = lo + (hi - lo) * np.array(fractions[:len(lo)])  # includes postures at the limits
+        q = red.q(z)
+        t = hand.fingertip(finger, q)
+        r = hand.ik(finger, t, method=method, coupled=coupled)
+        assert r.success, str(r)
+        assert _in_limits(hand, finger, r.q)
+        assert np.linalg.norm(hand.fingertip(finger, r.q) - t) <= 1e-6
+
+    check()

@@ -69,6 +69,12 @@ def inverse_kinematics(hand, out: Path) -> list[str]:
         lines.append(f"  {label:<34} q6..q9 = "
                      + " ".join(f"{d:6.2f}" for d in r.q_deg)
                      + f" deg  {r.status}, {r.distance:.1e} mm, {r.iterations} it")
+    from handsym.plotting import plot_posture
+
+    q200 = h200.neutral_posture.copy()
+    q200[list(h200.finger_joints("index"))] = np.radians(rows["IPOPT, discomfort"]["q_deg"])
+    plot_posture(h200, q200, out / "ik_section_6_2.png",
+                 title="Section 6.2 index target, discomfort IK (HL 200 mm)")
     q = hand.random_postures(1, rng=7)[0]
     res = hand.ik_hand(dict(zip(FINGER_NAMES, hand.fingertips(q))))
     lines.append(f"ik_hand, all five fingertips of a random posture: success {res.success}, "
@@ -76,7 +82,7 @@ def inverse_kinematics(hand, out: Path) -> list[str]:
     (out / "ik_section_6_2.json").write_text(json.dumps(
         {"hl_mm": 200.0, "finger": "index", "frame": "local", "target_mm": target,
          "results": rows}, indent=2))
-    lines.append("wrote ik_section_6_2.json")
+    lines.append("wrote ik_section_6_2.json, ik_section_6_2.png")
     return lines
 
 
