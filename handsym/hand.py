@@ -313,6 +313,25 @@ class Hand:
     # ---- workspace (handsym.workspace) ----------------------------------------------------
 
     # ---- export (handsym.export) ----------------------------------------------------------
+    def to_urdf(self, path, finger_diameter: float | None = None):
+        """Write the hand as URDF to ``path`` (metres, radians; root link ``wrist``).
+
+        The file is in the wrist frame (a URDF has no world: attach ``wrist`` with a fixed
+        joint of your own). ``finger_diameter`` (mm) sizes the capsules, default 0.2 HB.
+        Returns the path. See :mod:`handsym.export` and ``docs/export.md``.
+        """
+        from handsym import export
+
+        return export.write(export.urdf(self._model, finger_diameter), path)
+
+    def to_mjcf(self, path, finger_diameter: float | None = None):
+        """Write the hand as MJCF (MuJoCo) to ``path``; the ``wrist`` body is placed at
+        :attr:`wrist_pose`, tip frames are sites ``<finger>_tip``. Returns the path.
+        """
+        from handsym import export
+
+        return export.write(export.mjcf(self._model, self._wrist_pose, finger_diameter), path)
+
 
     # ---- sampling ---------------------------------------------------------------------------
     def random_postures(self, n: int, rng=None) -> np.ndarray:
