@@ -50,8 +50,16 @@ def forward_kinematics(hand, out: Path) -> list[str]:
     return lines
 
 
+def export_files(hand, out: Path) -> list[str]:
+    """Write the hand as URDF and MJCF (see docs/export.md for loading them)."""
+    urdf = hand.to_urdf(out / "hand.urdf")
+    mjcf = hand.to_mjcf(out / "hand.xml")
+    return [f"wrote {urdf.name} (URDF: ROS, Pinocchio) and {mjcf.name} (MJCF: MuJoCo); "
+            "metres, radians, the 25 joints named as in handsym"]
+
+
 #: The demo's steps, in order: (title, function).
-STEPS = [("forward kinematics", forward_kinematics)]
+STEPS = [("forward kinematics", forward_kinematics), ("export URDF and MJCF", export_files)]
 
 
 def run(args) -> int:
