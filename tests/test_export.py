@@ -144,6 +144,14 @@ def test_capsules_span_the_segments(side):
             assert float(cylinder.get("length")) == pytest.approx(length_m, rel=1e-15)
             assert float(cylinder.get("radius")) == pytest.approx(diameter / 2000.0)
             assert len(link.findall("collision")) == 3  # cylinder + two end spheres
+            # The cylinder (along its own z) spans the link origin to (+-length, 0, 0).
+            o = link.find("collision/origin")
+            c = np.array(o.get("xyz").split(), dtype=float)
+            u = _rpy_matrix(*map(float, o.get("rpy").split()))[:, 2]
+            ends = sorted([tuple(c - u * length_m / 2), tuple(c + u * length_m / 2)])
+            sign = 1.0 if side == "right" else -1.0
+            np.testing.assert_allclose(ends, sorted([(0, 0, 0), (sign * length_m, 0, 0)]),
+                                       atol=1e-15)
             fromto = np.array(mjcf_geoms[name].get("fromto").split(), dtype=float)
             assert np.linalg.norm(fromto[3:] - fromto[:3]) == pytest.approx(length_m,
                                                                               rel=1e-15)
@@ -220,7 +228,12 @@ def test_pinocchio_agrees(files, hl, hb, side, capfd):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         model = pin.buildModelFromUrdf(str(files[hl, hb, side][0]))
+        geometry = pin.buildGeomFromUrdf(model, str(files[hl, hb, side][0]),
+                                         pin.GeometryType.COLLISION)
     assert capfd.readouterr() == ("", ""), "Pinocchio printed while loading"
+    n_segments = sum(len(c.segments) for c in FINGERS.values())
+    n_knuckles = len(JOINT_NAMES) - n_segments
+    assert geometry.ngeoms == 3 * n_segments + n_knuckles
     data = model.createData()
     # Pinocchio orders its configuration depth-first by its own rules: map by name.
     idx_q = [model.joints[model.getJointId(n)].idx_q for n in JOINT_NAMES]
