@@ -41,6 +41,7 @@ import numpy as np
 from handsym import __version__
 from handsym.model import (
     FINGERS,
+    JOINT_NAMES,
     JOINTS,
     HandModel,
     check_positive_length,
@@ -109,7 +110,7 @@ def _link_name(finger: str, joint_name: str, segment: str | None) -> str:
     """A link carrying a segment is named after it; a zero-length link after its joint."""
     if segment is not None:
         return f"{finger}_{segment}"
-    anatomical = JOINTS[[j.name for j in JOINTS].index(joint_name)].anatomical_joint
+    anatomical = JOINTS[JOINT_NAMES.index(joint_name)].anatomical_joint
     return f"{finger}_{anatomical.lower()}_link"
 
 
@@ -121,7 +122,8 @@ def default_finger_diameter(model: HandModel) -> float:
 def kinematic_tree(model: HandModel) -> tuple[Link, ...]:
     """The links of the exported hand, parents before children (metres, radians).
 
-    Built from ``FINGERS`` (the D-H rows) and ``model.parameters``; for ``model.side ==
+    Built from ``FINGERS`` (the D-H rows), ``model.segment_lengths`` and
+    ``model.base_transform`` (both read from ``model.parameters``); for ``model.side ==
     "left"`` every frame is conjugated by the mirror and every joint axis is ``-z``.
     """
     mirror = model.side == "left"
