@@ -454,3 +454,23 @@ def test_demo_step_writes_both_files(tmp_path):
     step(hand, tmp_path)
     assert (tmp_path / "hand.urdf").read_text() == export.urdf(hand.model)
     assert (tmp_path / "hand.xml").read_text() == export.mjcf(hand.model)
+
+
+def test_mjcf_simulates(files):
+    """The MJCF is a usable simulation model: positive masses, finite states under gravity."""
+    mujoco = reader("mujoco")
+    model = mujoco.MjModel.from_xml_path(str(files[190.0, 90.0, "left"][1]))
+    assert (model.body_mass[model.jnt_bodyid] > 0).all()
+    data = mujoco.MjData(model)
+    data.qpos[:] = Hand(side="left").neutral_posture[
+        [JOINT_NAMES.index(model.joint(i).name) for i in range(model.njnt)]]
+    mujoco.mj_step(model, data, nstep=200)
+    assert np.isfinite(data.qpos).all() and data.time > 0
+    assert data.ncon == 0  # the hand does not collide with itself
+    # ... but it does touch the scene: a floor (default contype/conaffinity) through the palm.
+    text = Path(files[190.0, 90.0, "left"][1]).read_text().replace(
+        "<worldbody>", '<worldbody>\n<geom name="floor" type="plane" size="1 1 0.1"/>')
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)  # q = 0: the straight fingers lie in the plane z = 0
+    assert data.ncon > 0
