@@ -57,6 +57,7 @@ FINGER_DIAMETER_HB = 0.2
 _MM_PER_M = 1000.0  # divide, not multiply by 1e-3: 9 mm is 0.009 m, not 0.009000000000000001
 _MIRROR4 = np.diag([-1.0, 1.0, 1.0, 1.0])
 _RGBA = (0.87, 0.72, 0.6, 1.0)  # skin tone, visual only
+_MJCF_CLASS = "handsym"
 
 
 # --------------------------------------------------------------------------------------------
@@ -297,10 +298,12 @@ def mjcf(model: HandModel, wrist_pose=None, finger_diameter: float | None = None
     root = ET.Element("mujoco", model=f"handsym_{model.side}_hand")
     root.append(ET.Comment(_header(model, "mjcf", diameter)))
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    default = ET.SubElement(root, "default")
+    # A default class of its own (the wrist's childclass), so that geoms a user adds to the
+    # scene keep MuJoCo's global defaults.
+    default = ET.SubElement(ET.SubElement(root, "default"), "default", {"class": _MJCF_CLASS})
     ET.SubElement(default, "joint", type="hinge", armature="0", damping="0", stiffness="0",
                   frictionloss="0")
-    # contype 2 / conaffinity 1: touches default geoms (1/1) of the scene, not the hand itself.
+    # contype 2 / conaffinity 1: touches the scene's default geoms (1/1), not the hand itself.
     ET.SubElement(default, "geom", type="capsule", size=_num(diameter / 2 / _MM_PER_M),
                   contype="2", conaffinity="1", rgba=_vec(_RGBA))
     ET.SubElement(default, "site", size=_num(diameter / 10 / _MM_PER_M), rgba="1 0 0 1")
@@ -313,6 +316,8 @@ def mjcf(model: HandModel, wrist_pose=None, finger_diameter: float | None = None
             ET.SubElement(bodies[link.parent], "site", name=link.name, **attrs)
             continue
         parent = world if link.parent is None else bodies[link.parent]
+        if link.parent is None:
+            attrs["childclass"] = _MJCF_CLASS
         body = bodies[link.name] = ET.SubElement(parent, "body", name=link.name, **attrs)
         if link.axis is not None:
             ET.SubElement(body, "joint", name=link.joint, axis=_vec(link.axis),
