@@ -265,11 +265,11 @@ class Hand:
         return J[0] if single else J
 
     def frames(self, q, frame: str = "wrist") -> dict[str, np.ndarray]:
-        """Every frame of every finger: ``{finger: (n + 2, 4, 4)}`` or ``(N, n + 2, 4, 4)``.
+        """Every frame of every finger: ``{finger: (n + 1, 4, 4)}`` or ``(N, n + 1, 4, 4)``.
 
-        Per finger: the base frame, the frame after each of its n joints (the last one is the
-        fingertip frame: its origin is the fingertip). Poses are ``wrist_T_k`` or
-        ``world_T_k``.
+        Per finger: entry 0 is the base frame (D-H frame 0), entry k the frame after its k-th
+        joint (D-H frame k); the last is the fingertip frame, whose origin is the fingertip.
+        Poses are ``wrist_T_k`` or ``world_T_k``.
         """
         Q, single = as_postures(q)
         out = {}
@@ -278,8 +278,6 @@ class Hand:
             M = np.asarray(_functions.function(f"{finger}_frames")(
                 Q[:, list(chain.joint_indices)].T, self._model.parameters[finger]))
             T = M.reshape(4, -1, k, 4).transpose(1, 2, 0, 3)  # (N, k, 4, 4)
-            base = np.broadcast_to(self._model.base_transform(finger), (len(Q), 1, 4, 4))
-            T = np.concatenate([base, T], axis=1)
             if self.side == "left":
                 T = _MIRROR4 @ T @ _MIRROR4
             if frame == "world":

@@ -259,8 +259,8 @@ def test_pinocchio_agrees(files, hl, hb, side, capfd):
     frames = hand.frames(Q)
     want_R = np.stack([frames[f][:, -1, :3, :3] for f in FINGER_NAMES], axis=1)
     assert np.abs(np.array(tip_R) - want_R).max() < 1e-12
-    # frames[f] = (base, D-H frame 0 = base, frames 1..n): joint k sits at D-H frame k-1.
-    want_o = np.concatenate([frames[f][:, 1:-1, :3, 3] for f in FINGER_NAMES], axis=1)
+    # frames[f] = D-H frames 0..n (0 = base): joint k sits at D-H frame k-1.
+    want_o = np.concatenate([frames[f][:, :-1, :3, 3] for f in FINGER_NAMES], axis=1)
     assert np.abs(np.array(joint_origins) - want_o).max() < TOL_MM
 
 

@@ -145,8 +145,8 @@ def test_single_posture_shapes(hand):
     assert hand.jacobian("index", q).shape == (3, 4)
     frames = hand.frames(q)
     assert {f: v.shape for f, v in frames.items()} == {
-        "thumb": (7, 4, 4), "index": (6, 4, 4), "middle": (6, 4, 4), "ring": (8, 4, 4),
-        "small": (8, 4, 4)}
+        "thumb": (6, 4, 4), "index": (5, 4, 4), "middle": (5, 4, 4), "ring": (7, 4, 4),
+        "small": (7, 4, 4)}
 
 
 def test_frames_end_at_fingertips_and_start_at_bases(hand):
@@ -156,6 +156,8 @@ def test_frames_end_at_fingertips_and_start_at_bases(hand):
     for k, f in enumerate(hand.fingers):
         assert np.abs(frames[f][:, -1, :3, 3] - tips[:, k]).max() < 1e-9
         assert np.allclose(frames[f][:, 0], hand.base_transform(f))
+        # one frame per D-H frame 0..n: the base is not repeated
+        assert frames[f].shape[1] == len(hand.finger_joints(f)) + 1
         R = frames[f][:, :, :3, :3]
         assert np.abs(np.einsum("nkij,nkil->nkjl", R, R) - np.eye(3)).max() < 1e-12
 
