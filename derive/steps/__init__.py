@@ -3,6 +3,6 @@
 Paths are relative to ``generated/``. Steps are listed in :data:`STEPS` in the order they run.
 """
 
-from derive.steps import fk, workspace
+from derive.steps import fk, ik, workspace
 
-STEPS = (fk, workspace)
+STEPS = (fk, ik, workspace)
