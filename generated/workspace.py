@@ -10,14 +10,49 @@ import casadi as ca
 def build_thumb_solved_0():
     """thumb_mcp_abd on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles thumb_cmc_flex, thumb_ip_flex (rad)
-    Input ``qf`` (2): the fixed joint angles thumb_cmc_abd, thumb_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_cmc_flex (rad)
+    Input ``qf`` (2): the fixed joint angles thumb_mcp_flex, thumb_ip_flex (rad)
     Input ``p`` (7): model parameters metacarpal_length, proximal_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for thumb_mcp_abd (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
+    q1 = u[0]
+    q2 = u[1]
+    qf = ca.SX.sym("qf", 2)
+    q4 = qf[0]
+    q5 = qf[1]
+    p = ca.SX.sym("p", 7)
+    l_I_metacarpal = p[0]
+    l_I_proximal = p[1]
+    l_I_distal = p[2]
+    base_x_I = p[3]
+    base_y_I = p[4]
+    base_z_I = p[5]
+    base_yaw_I = p[6]
+    c2 = ca.cos(q2)
+    c4 = ca.cos(q4)
+    s2 = ca.sin(q2)
+    s4 = ca.sin(q4)
+    r = ca.fabs(c2*c4*l_I_distal + c2*c4*l_I_proximal)
+    w = (c2*l_I_metacarpal - l_I_distal*s2*s4 - l_I_proximal*s2*s4)/r
+    phi = ca.atan2(0, -c2*c4*l_I_distal - c2*c4*l_I_proximal)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("thumb_solved_0", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_thumb_solved_1():
+    """thumb_ip_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles thumb_cmc_flex, thumb_mcp_abd (rad)
+    Input ``qf`` (2): the fixed joint angles thumb_cmc_abd, thumb_mcp_flex (rad)
+    Input ``p`` (7): model parameters metacarpal_length, proximal_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for thumb_ip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
     q2 = u[0]
-    q5 = u[1]
+    q3 = u[1]
     qf = ca.SX.sym("qf", 2)
     q1 = qf[0]
     q4 = qf[1]
@@ -29,19 +64,19 @@ def build_thumb_solved_0():
     base_y_I = p[4]
     base_z_I = p[5]
     base_yaw_I = p[6]
-    c5 = ca.cos(q5)
+    c3 = ca.cos(q3)
     c4 = ca.cos(q4)
-    s5 = ca.sin(q5)
-    r = ca.sqrt((c5*c5*l_I_distal*l_I_proximal - l_I_distal*l_I_proximal)*(c5*c5*l_I_distal*l_I_proximal - l_I_distal*l_I_proximal) + (c4*c5*l_I_distal*l_I_proximal*s5 + c4*l_I_proximal*l_I_proximal*s5)*(c4*c5*l_I_distal*l_I_proximal*s5 + c4*l_I_proximal*l_I_proximal*s5))
-    w = (-c4*c4*c5*l_I_distal*l_I_metacarpal*s5 - c4*c4*l_I_metacarpal*l_I_proximal*s5 + c5*l_I_distal*l_I_metacarpal*s5)/r
-    phi = ca.atan2(c5*c5*l_I_distal*l_I_proximal - l_I_distal*l_I_proximal, c4*c5*l_I_distal*l_I_proximal*s5 + c4*l_I_proximal*l_I_proximal*s5)
+    s3 = ca.sin(q3)
+    r = ca.sqrt(l_I_distal*l_I_distal*l_I_proximal*l_I_proximal*s3*s3 + (-c3*c4*l_I_distal*l_I_proximal - c4*c4*l_I_distal*l_I_metacarpal + l_I_distal*l_I_metacarpal)*(-c3*c4*l_I_distal*l_I_proximal - c4*c4*l_I_distal*l_I_metacarpal + l_I_distal*l_I_metacarpal))
+    w = (c3*c4*l_I_proximal*l_I_proximal + c4*c4*l_I_metacarpal*l_I_proximal)/r
+    phi = ca.atan2(l_I_distal*l_I_proximal*s3, -c3*c4*l_I_distal*l_I_proximal - c4*c4*l_I_distal*l_I_metacarpal + l_I_distal*l_I_metacarpal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_0", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_1", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_1():
+def build_thumb_solved_2():
     """thumb_ip_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_mcp_flex (rad)
@@ -75,20 +110,20 @@ def build_thumb_solved_1():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_1", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_2", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_2():
-    """thumb_mcp_abd on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_thumb_solved_3():
+    """thumb_ip_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_ip_flex (rad)
+    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_mcp_abd (rad)
     Input ``qf`` (2): the fixed joint angles thumb_cmc_flex, thumb_mcp_flex (rad)
     Input ``p`` (7): model parameters metacarpal_length, proximal_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for thumb_mcp_abd (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for thumb_ip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q1 = u[0]
-    q5 = u[1]
+    q3 = u[1]
     qf = ca.SX.sym("qf", 2)
     q2 = qf[0]
     q4 = qf[1]
@@ -100,19 +135,19 @@ def build_thumb_solved_2():
     base_y_I = p[4]
     base_z_I = p[5]
     base_yaw_I = p[6]
-    c5 = ca.cos(q5)
+    c3 = ca.cos(q3)
     c4 = ca.cos(q4)
-    s5 = ca.sin(q5)
-    r = ca.sqrt((-c5*c5*l_I_distal + l_I_distal)*(-c5*c5*l_I_distal + l_I_distal) + (c4*c5*l_I_distal*s5 + c4*l_I_proximal*s5)*(c4*c5*l_I_distal*s5 + c4*l_I_proximal*s5))
-    w = 0
-    phi = ca.atan2(c4*c5*l_I_distal*s5 + c4*l_I_proximal*s5, -c5*c5*l_I_distal + l_I_distal)
+    s3 = ca.sin(q3)
+    r = ca.sqrt(c3*c3*l_I_distal*l_I_distal + c4*c4*l_I_distal*l_I_distal*s3*s3)
+    w = -c4*l_I_proximal*s3/r
+    phi = ca.atan2(c3*l_I_distal, c4*l_I_distal*s3)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_2", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_3():
+def build_thumb_solved_4():
     """thumb_mcp_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_mcp_abd (rad)
@@ -144,20 +179,20 @@ def build_thumb_solved_3():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_4():
-    """thumb_cmc_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_thumb_solved_5():
+    """thumb_mcp_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_cmc_flex (rad)
     Input ``qf`` (2): the fixed joint angles thumb_mcp_abd, thumb_ip_flex (rad)
     Input ``p`` (7): model parameters metacarpal_length, proximal_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for thumb_cmc_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for thumb_mcp_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q1 = u[0]
-    q4 = u[1]
+    q2 = u[1]
     qf = ca.SX.sym("qf", 2)
     q3 = qf[0]
     q5 = qf[1]
@@ -169,19 +204,19 @@ def build_thumb_solved_4():
     base_y_I = p[4]
     base_z_I = p[5]
     base_yaw_I = p[6]
-    c4 = ca.cos(q4)
+    c2 = ca.cos(q2)
     c5 = ca.cos(q5)
-    s4 = ca.sin(q4)
-    r = ca.sqrt((c4*c5*l_I_distal*s4 + c4*l_I_proximal*s4 + l_I_metacarpal*s4)*(c4*c5*l_I_distal*s4 + c4*l_I_proximal*s4 + l_I_metacarpal*s4) + (c4*c4*c5*l_I_distal + c4*c4*l_I_proximal - c5*l_I_distal - l_I_proximal)*(c4*c4*c5*l_I_distal + c4*c4*l_I_proximal - c5*l_I_distal - l_I_proximal))
-    w = 0
-    phi = ca.atan2(c4*c4*c5*l_I_distal + c4*c4*l_I_proximal - c5*l_I_distal - l_I_proximal, c4*c5*l_I_distal*s4 + c4*l_I_proximal*s4 + l_I_metacarpal*s4)
+    s2 = ca.sin(q2)
+    r = ca.sqrt((-c2*c5*l_I_distal - c2*l_I_proximal)*(-c2*c5*l_I_distal - c2*l_I_proximal) + (c5*l_I_distal*s2 + l_I_proximal*s2)*(c5*l_I_distal*s2 + l_I_proximal*s2))
+    w = c2*l_I_metacarpal/r
+    phi = ca.atan2(c5*l_I_distal*s2 + l_I_proximal*s2, -c2*c5*l_I_distal - c2*l_I_proximal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_5():
+def build_thumb_solved_6():
     """thumb_cmc_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_ip_flex (rad)
@@ -215,20 +250,20 @@ def build_thumb_solved_5():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_6", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_6():
-    """thumb_cmc_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_thumb_solved_7():
+    """thumb_mcp_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_cmc_flex (rad)
     Input ``qf`` (2): the fixed joint angles thumb_mcp_abd, thumb_ip_flex (rad)
     Input ``p`` (7): model parameters metacarpal_length, proximal_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for thumb_cmc_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for thumb_mcp_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q1 = u[0]
-    q4 = u[1]
+    q2 = u[1]
     qf = ca.SX.sym("qf", 2)
     q3 = qf[0]
     q5 = qf[1]
@@ -240,22 +275,22 @@ def build_thumb_solved_6():
     base_y_I = p[4]
     base_z_I = p[5]
     base_yaw_I = p[6]
-    c4 = ca.cos(q4)
+    c2 = ca.cos(q2)
     c3 = ca.cos(q3)
     c5 = ca.cos(q5)
-    s4 = ca.sin(q4)
+    s2 = ca.sin(q2)
     s3 = ca.sin(q3)
     s5 = ca.sin(q5)
-    r = ca.sqrt((c4*c4*c5*l_I_distal + c4*c4*l_I_proximal - c5*l_I_distal - l_I_proximal)*(c4*c4*c5*l_I_distal + c4*c4*l_I_proximal - c5*l_I_distal - l_I_proximal) + (c3*c4*c5*l_I_distal*s4 + c3*c4*l_I_proximal*s4 - l_I_distal*s3*s4*s5 + l_I_metacarpal*s4)*(c3*c4*c5*l_I_distal*s4 + c3*c4*l_I_proximal*s4 - l_I_distal*s3*s4*s5 + l_I_metacarpal*s4))
-    w = 0
-    phi = ca.atan2(c4*c4*c5*l_I_distal + c4*c4*l_I_proximal - c5*l_I_distal - l_I_proximal, c3*c4*c5*l_I_distal*s4 + c3*c4*l_I_proximal*s4 - l_I_distal*s3*s4*s5 + l_I_metacarpal*s4)
+    r = ca.sqrt((c5*l_I_distal*s2 + l_I_proximal*s2)*(c5*l_I_distal*s2 + l_I_proximal*s2) + (-c2*c3*c5*l_I_distal - c2*c3*l_I_proximal)*(-c2*c3*c5*l_I_distal - c2*c3*l_I_proximal))
+    w = (-c2*l_I_distal*s3*s5 + c2*l_I_metacarpal)/r
+    phi = ca.atan2(c5*l_I_distal*s2 + l_I_proximal*s2, -c2*c3*c5*l_I_distal - c2*c3*l_I_proximal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_6", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_7", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_thumb_solved_7():
+def build_thumb_solved_8():
     """thumb_cmc_flex on a singular set of the thumb: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles thumb_cmc_abd, thumb_mcp_abd (rad)
@@ -289,20 +324,52 @@ def build_thumb_solved_7():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("thumb_solved_7", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("thumb_solved_8", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
 def build_index_solved_0():
     """index_pip_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles index_mcp_flex, index_dip_flex (rad)
-    Input ``qf`` (1): the fixed joint angles index_mcp_abd (rad)
+    Input ``u`` (2): the two free joint angles index_mcp_abd, index_mcp_flex (rad)
+    Input ``qf`` (1): the fixed joint angles index_dip_flex (rad)
     Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for index_pip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
+    q6 = u[0]
+    q7 = u[1]
+    qf = ca.SX.sym("qf", 1)
+    q9 = qf[0]
+    p = ca.SX.sym("p", 7)
+    l_II_proximal = p[0]
+    l_II_middle = p[1]
+    l_II_distal = p[2]
+    base_x_II = p[3]
+    base_y_II = p[4]
+    base_z_II = p[5]
+    base_yaw_II = p[6]
+    c7 = ca.cos(q7)
+    s7 = ca.sin(q7)
+    r = ca.sqrt((-c7*l_II_distal - c7*l_II_middle)*(-c7*l_II_distal - c7*l_II_middle) + (l_II_distal*s7 + l_II_middle*s7)*(l_II_distal*s7 + l_II_middle*s7))
+    w = c7*l_II_proximal/r
+    phi = ca.atan2(l_II_distal*s7 + l_II_middle*s7, -c7*l_II_distal - c7*l_II_middle)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("index_solved_0", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_index_solved_1():
+    """index_dip_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles index_mcp_flex, index_pip_flex (rad)
+    Input ``qf`` (1): the fixed joint angles index_mcp_abd (rad)
+    Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for index_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
     q7 = u[0]
-    q9 = u[1]
+    q8 = u[1]
     qf = ca.SX.sym("qf", 1)
     q6 = qf[0]
     p = ca.SX.sym("p", 7)
@@ -314,29 +381,29 @@ def build_index_solved_0():
     base_z_II = p[5]
     base_yaw_II = p[6]
     c7 = ca.cos(q7)
-    c9 = ca.cos(q9)
+    c8 = ca.cos(q8)
     s7 = ca.sin(q7)
-    s9 = ca.sin(q9)
-    r = ca.sqrt((-c7*c9*c9*l_II_distal + c7*l_II_distal + c9*l_II_distal*s7*s9 + l_II_middle*s7*s9)*(-c7*c9*c9*l_II_distal + c7*l_II_distal + c9*l_II_distal*s7*s9 + l_II_middle*s7*s9) + (-c7*c9*l_II_distal*s9 - c7*l_II_middle*s9 - c9*c9*l_II_distal*s7 + l_II_distal*s7)*(-c7*c9*l_II_distal*s9 - c7*l_II_middle*s9 - c9*c9*l_II_distal*s7 + l_II_distal*s7))
-    w = c7*l_II_proximal*s9/r
-    phi = ca.atan2(-c7*c9*c9*l_II_distal + c7*l_II_distal + c9*l_II_distal*s7*s9 + l_II_middle*s7*s9, -c7*c9*l_II_distal*s9 - c7*l_II_middle*s9 - c9*c9*l_II_distal*s7 + l_II_distal*s7)
+    s8 = ca.sin(q8)
+    r = ca.sqrt((-c7*c8*l_II_distal + l_II_distal*s7*s8)*(-c7*c8*l_II_distal + l_II_distal*s7*s8) + (c7*l_II_distal*s8 + c8*l_II_distal*s7)*(c7*l_II_distal*s8 + c8*l_II_distal*s7))
+    w = (c7*c8*l_II_middle + c7*l_II_proximal - l_II_middle*s7*s8)/r
+    phi = ca.atan2(c7*l_II_distal*s8 + c8*l_II_distal*s7, -c7*c8*l_II_distal + l_II_distal*s7*s8)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("index_solved_0", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("index_solved_1", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_index_solved_1():
-    """index_pip_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_index_solved_2():
+    """index_dip_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles index_mcp_abd, index_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles index_mcp_abd, index_pip_flex (rad)
     Input ``qf`` (1): the fixed joint angles index_mcp_flex (rad)
     Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for index_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for index_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q6 = u[0]
-    q9 = u[1]
+    q8 = u[1]
     qf = ca.SX.sym("qf", 1)
     q7 = qf[0]
     p = ca.SX.sym("p", 7)
@@ -347,30 +414,30 @@ def build_index_solved_1():
     base_y_II = p[4]
     base_z_II = p[5]
     base_yaw_II = p[6]
-    c9 = ca.cos(q9)
+    c8 = ca.cos(q8)
     c7 = ca.cos(q7)
-    s9 = ca.sin(q9)
+    s8 = ca.sin(q8)
     s7 = ca.sin(q7)
-    r = ca.sqrt((-c7*c9*c9*l_II_distal + c7*l_II_distal + c9*l_II_distal*s7*s9 + l_II_middle*s7*s9)*(-c7*c9*c9*l_II_distal + c7*l_II_distal + c9*l_II_distal*s7*s9 + l_II_middle*s7*s9) + (-c7*c9*l_II_distal*s9 - c7*l_II_middle*s9 - c9*c9*l_II_distal*s7 + l_II_distal*s7)*(-c7*c9*l_II_distal*s9 - c7*l_II_middle*s9 - c9*c9*l_II_distal*s7 + l_II_distal*s7))
-    w = c7*l_II_proximal*s9/r
-    phi = ca.atan2(-c7*c9*c9*l_II_distal + c7*l_II_distal + c9*l_II_distal*s7*s9 + l_II_middle*s7*s9, -c7*c9*l_II_distal*s9 - c7*l_II_middle*s9 - c9*c9*l_II_distal*s7 + l_II_distal*s7)
+    r = ca.sqrt((-c7*c8*l_II_distal + l_II_distal*s7*s8)*(-c7*c8*l_II_distal + l_II_distal*s7*s8) + (c7*l_II_distal*s8 + c8*l_II_distal*s7)*(c7*l_II_distal*s8 + c8*l_II_distal*s7))
+    w = (c7*c8*l_II_middle + c7*l_II_proximal - l_II_middle*s7*s8)/r
+    phi = ca.atan2(c7*l_II_distal*s8 + c8*l_II_distal*s7, -c7*c8*l_II_distal + l_II_distal*s7*s8)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("index_solved_1", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("index_solved_2", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_index_solved_2():
-    """index_mcp_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_index_solved_3():
+    """index_dip_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles index_mcp_abd, index_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles index_mcp_abd, index_mcp_flex (rad)
     Input ``qf`` (1): the fixed joint angles index_pip_flex (rad)
     Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for index_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for index_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q6 = u[0]
-    q9 = u[1]
+    q7 = u[1]
     qf = ca.SX.sym("qf", 1)
     q8 = qf[0]
     p = ca.SX.sym("p", 7)
@@ -381,18 +448,18 @@ def build_index_solved_2():
     base_y_II = p[4]
     base_z_II = p[5]
     base_yaw_II = p[6]
-    c9 = ca.cos(q9)
-    s9 = ca.sin(q9)
-    r = ca.sqrt((c9*c9*l_II_distal - l_II_distal)*(c9*c9*l_II_distal - l_II_distal) + (c9*l_II_distal*s9 + l_II_middle*s9 + l_II_proximal*s9)*(c9*l_II_distal*s9 + l_II_middle*s9 + l_II_proximal*s9))
-    w = 0
-    phi = ca.atan2(c9*c9*l_II_distal - l_II_distal, c9*l_II_distal*s9 + l_II_middle*s9 + l_II_proximal*s9)
+    c7 = ca.cos(q7)
+    s7 = ca.sin(q7)
+    r = ca.sqrt(c7*c7*l_II_distal*l_II_distal + l_II_distal*l_II_distal*s7*s7)
+    w = (c7*l_II_middle + c7*l_II_proximal)/r
+    phi = ca.atan2(l_II_distal*s7, -c7*l_II_distal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("index_solved_2", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("index_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_index_solved_3():
+def build_index_solved_4():
     """index_mcp_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles index_mcp_abd, index_dip_flex (rad)
@@ -423,10 +490,10 @@ def build_index_solved_3():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("index_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("index_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_index_solved_4():
+def build_index_solved_5():
     """index_mcp_flex on a singular set of the index: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles index_mcp_abd, index_pip_flex (rad)
@@ -457,20 +524,52 @@ def build_index_solved_4():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("index_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("index_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
 def build_middle_solved_0():
     """middle_pip_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles middle_mcp_flex, middle_dip_flex (rad)
-    Input ``qf`` (1): the fixed joint angles middle_mcp_abd (rad)
+    Input ``u`` (2): the two free joint angles middle_mcp_abd, middle_mcp_flex (rad)
+    Input ``qf`` (1): the fixed joint angles middle_dip_flex (rad)
     Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for middle_pip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
+    q10 = u[0]
+    q11 = u[1]
+    qf = ca.SX.sym("qf", 1)
+    q13 = qf[0]
+    p = ca.SX.sym("p", 7)
+    l_III_proximal = p[0]
+    l_III_middle = p[1]
+    l_III_distal = p[2]
+    base_x_III = p[3]
+    base_y_III = p[4]
+    base_z_III = p[5]
+    base_yaw_III = p[6]
+    c11 = ca.cos(q11)
+    s11 = ca.sin(q11)
+    r = ca.sqrt((-c11*l_III_distal - c11*l_III_middle)*(-c11*l_III_distal - c11*l_III_middle) + (l_III_distal*s11 + l_III_middle*s11)*(l_III_distal*s11 + l_III_middle*s11))
+    w = c11*l_III_proximal/r
+    phi = ca.atan2(l_III_distal*s11 + l_III_middle*s11, -c11*l_III_distal - c11*l_III_middle)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("middle_solved_0", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_middle_solved_1():
+    """middle_dip_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles middle_mcp_flex, middle_pip_flex (rad)
+    Input ``qf`` (1): the fixed joint angles middle_mcp_abd (rad)
+    Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for middle_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
     q11 = u[0]
-    q13 = u[1]
+    q12 = u[1]
     qf = ca.SX.sym("qf", 1)
     q10 = qf[0]
     p = ca.SX.sym("p", 7)
@@ -482,44 +581,12 @@ def build_middle_solved_0():
     base_z_III = p[5]
     base_yaw_III = p[6]
     c11 = ca.cos(q11)
-    c13 = ca.cos(q13)
+    c12 = ca.cos(q12)
     s11 = ca.sin(q11)
-    s13 = ca.sin(q13)
-    r = ca.sqrt((-c11*c13*c13*l_III_distal + c11*l_III_distal + c13*l_III_distal*s11*s13 + l_III_middle*s11*s13)*(-c11*c13*c13*l_III_distal + c11*l_III_distal + c13*l_III_distal*s11*s13 + l_III_middle*s11*s13) + (-c11*c13*l_III_distal*s13 - c11*l_III_middle*s13 - c13*c13*l_III_distal*s11 + l_III_distal*s11)*(-c11*c13*l_III_distal*s13 - c11*l_III_middle*s13 - c13*c13*l_III_distal*s11 + l_III_distal*s11))
-    w = c11*l_III_proximal*s13/r
-    phi = ca.atan2(-c11*c13*c13*l_III_distal + c11*l_III_distal + c13*l_III_distal*s11*s13 + l_III_middle*s11*s13, -c11*c13*l_III_distal*s13 - c11*l_III_middle*s13 - c13*c13*l_III_distal*s11 + l_III_distal*s11)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("middle_solved_0", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_middle_solved_1():
-    """middle_pip_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles middle_mcp_abd, middle_dip_flex (rad)
-    Input ``qf`` (1): the fixed joint angles middle_mcp_flex (rad)
-    Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for middle_pip_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q10 = u[0]
-    q13 = u[1]
-    qf = ca.SX.sym("qf", 1)
-    q11 = qf[0]
-    p = ca.SX.sym("p", 7)
-    l_III_proximal = p[0]
-    l_III_middle = p[1]
-    l_III_distal = p[2]
-    base_x_III = p[3]
-    base_y_III = p[4]
-    base_z_III = p[5]
-    base_yaw_III = p[6]
-    c13 = ca.cos(q13)
-    s13 = ca.sin(q13)
-    r = ca.sqrt((c13*c13*l_III_distal - l_III_distal)*(c13*c13*l_III_distal - l_III_distal) + (c13*l_III_distal*s13 + l_III_middle*s13)*(c13*l_III_distal*s13 + l_III_middle*s13))
-    w = -l_III_proximal*s13/r
-    phi = ca.atan2(c13*c13*l_III_distal - l_III_distal, c13*l_III_distal*s13 + l_III_middle*s13)
+    s12 = ca.sin(q12)
+    r = ca.sqrt((-c11*c12*l_III_distal + l_III_distal*s11*s12)*(-c11*c12*l_III_distal + l_III_distal*s11*s12) + (c11*l_III_distal*s12 + c12*l_III_distal*s11)*(c11*l_III_distal*s12 + c12*l_III_distal*s11))
+    w = (c11*c12*l_III_middle + c11*l_III_proximal - l_III_middle*s11*s12)/r
+    phi = ca.atan2(c11*l_III_distal*s12 + c12*l_III_distal*s11, -c11*c12*l_III_distal + l_III_distal*s11*s12)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -527,16 +594,16 @@ def build_middle_solved_1():
 
 
 def build_middle_solved_2():
-    """middle_pip_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+    """middle_dip_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles middle_mcp_abd, middle_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles middle_mcp_abd, middle_pip_flex (rad)
     Input ``qf`` (1): the fixed joint angles middle_mcp_flex (rad)
     Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for middle_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for middle_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q10 = u[0]
-    q13 = u[1]
+    q12 = u[1]
     qf = ca.SX.sym("qf", 1)
     q11 = qf[0]
     p = ca.SX.sym("p", 7)
@@ -547,13 +614,13 @@ def build_middle_solved_2():
     base_y_III = p[4]
     base_z_III = p[5]
     base_yaw_III = p[6]
-    c13 = ca.cos(q13)
+    c12 = ca.cos(q12)
     c11 = ca.cos(q11)
-    s13 = ca.sin(q13)
+    s12 = ca.sin(q12)
     s11 = ca.sin(q11)
-    r = ca.sqrt((-c11*c13*c13*l_III_distal + c11*l_III_distal + c13*l_III_distal*s11*s13 + l_III_middle*s11*s13)*(-c11*c13*c13*l_III_distal + c11*l_III_distal + c13*l_III_distal*s11*s13 + l_III_middle*s11*s13) + (-c11*c13*l_III_distal*s13 - c11*l_III_middle*s13 - c13*c13*l_III_distal*s11 + l_III_distal*s11)*(-c11*c13*l_III_distal*s13 - c11*l_III_middle*s13 - c13*c13*l_III_distal*s11 + l_III_distal*s11))
-    w = c11*l_III_proximal*s13/r
-    phi = ca.atan2(-c11*c13*c13*l_III_distal + c11*l_III_distal + c13*l_III_distal*s11*s13 + l_III_middle*s11*s13, -c11*c13*l_III_distal*s13 - c11*l_III_middle*s13 - c13*c13*l_III_distal*s11 + l_III_distal*s11)
+    r = ca.sqrt((-c11*c12*l_III_distal + l_III_distal*s11*s12)*(-c11*c12*l_III_distal + l_III_distal*s11*s12) + (c11*l_III_distal*s12 + c12*l_III_distal*s11)*(c11*l_III_distal*s12 + c12*l_III_distal*s11))
+    w = (c11*c12*l_III_middle + c11*l_III_proximal - l_III_middle*s11*s12)/r
+    phi = ca.atan2(c11*l_III_distal*s12 + c12*l_III_distal*s11, -c11*c12*l_III_distal + l_III_distal*s11*s12)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -561,16 +628,16 @@ def build_middle_solved_2():
 
 
 def build_middle_solved_3():
-    """middle_mcp_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+    """middle_dip_flex on a singular set of the middle: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles middle_mcp_abd, middle_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles middle_mcp_abd, middle_mcp_flex (rad)
     Input ``qf`` (1): the fixed joint angles middle_pip_flex (rad)
     Input ``p`` (7): model parameters proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for middle_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for middle_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q10 = u[0]
-    q13 = u[1]
+    q11 = u[1]
     qf = ca.SX.sym("qf", 1)
     q12 = qf[0]
     p = ca.SX.sym("p", 7)
@@ -581,11 +648,11 @@ def build_middle_solved_3():
     base_y_III = p[4]
     base_z_III = p[5]
     base_yaw_III = p[6]
-    c13 = ca.cos(q13)
-    s13 = ca.sin(q13)
-    r = ca.sqrt((c13*c13*l_III_distal - l_III_distal)*(c13*c13*l_III_distal - l_III_distal) + (c13*l_III_distal*s13 + l_III_middle*s13 + l_III_proximal*s13)*(c13*l_III_distal*s13 + l_III_middle*s13 + l_III_proximal*s13))
-    w = 0
-    phi = ca.atan2(c13*c13*l_III_distal - l_III_distal, c13*l_III_distal*s13 + l_III_middle*s13 + l_III_proximal*s13)
+    c11 = ca.cos(q11)
+    s11 = ca.sin(q11)
+    r = ca.sqrt(c11*c11*l_III_distal*l_III_distal + l_III_distal*l_III_distal*s11*s11)
+    w = (c11*l_III_middle + c11*l_III_proximal)/r
+    phi = ca.atan2(l_III_distal*s11, -c11*l_III_distal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -663,18 +730,18 @@ def build_middle_solved_5():
 def build_ring_solved_0():
     """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_mcp_flex, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_mcp_abd (rad)
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
-    q17 = u[0]
-    q19 = u[1]
+    q15 = u[0]
+    q17 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
-    q15 = qf[1]
-    q16 = qf[2]
+    q16 = qf[1]
+    q19 = qf[2]
     p = ca.SX.sym("p", 8)
     l_IV_metacarpal = p[0]
     l_IV_proximal = p[1]
@@ -685,12 +752,10 @@ def build_ring_solved_0():
     base_z_IV = p[6]
     base_yaw_IV = p[7]
     c17 = ca.cos(q17)
-    c19 = ca.cos(q19)
     s17 = ca.sin(q17)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)*(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19) + (-c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17)*(-c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17))
-    w = c17*l_IV_proximal*s19/r
-    phi = ca.atan2(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19, -c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17)
+    r = ca.sqrt((-c17*l_IV_distal - c17*l_IV_middle)*(-c17*l_IV_distal - c17*l_IV_middle) + (l_IV_distal*s17 + l_IV_middle*s17)*(l_IV_distal*s17 + l_IV_middle*s17))
+    w = c17*l_IV_proximal/r
+    phi = ca.atan2(l_IV_distal*s17 + l_IV_middle*s17, -c17*l_IV_distal - c17*l_IV_middle)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -698,16 +763,16 @@ def build_ring_solved_0():
 
 
 def build_ring_solved_1():
-    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_mcp_flex, ring_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_mcp_flex, ring_pip_flex (rad)
     Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_mcp_abd (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q17 = u[0]
-    q19 = u[1]
+    q18 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
     q15 = qf[1]
@@ -722,12 +787,12 @@ def build_ring_solved_1():
     base_z_IV = p[6]
     base_yaw_IV = p[7]
     c17 = ca.cos(q17)
-    c19 = ca.cos(q19)
+    c18 = ca.cos(q18)
     s17 = ca.sin(q17)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)*(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19) + (c17*c19*l_IV_distal*s19 + c17*l_IV_middle*s19 + c19*c19*l_IV_distal*s17 - l_IV_distal*s17)*(c17*c19*l_IV_distal*s19 + c17*l_IV_middle*s19 + c19*c19*l_IV_distal*s17 - l_IV_distal*s17))
-    w = -l_IV_proximal*s17*s19/r
-    phi = ca.atan2(c17*c19*l_IV_distal*s19 + c17*l_IV_middle*s19 + c19*c19*l_IV_distal*s17 - l_IV_distal*s17, -c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)
+    s18 = ca.sin(q18)
+    r = ca.sqrt((-c17*c18*l_IV_distal + l_IV_distal*s17*s18)*(-c17*c18*l_IV_distal + l_IV_distal*s17*s18) + (c17*l_IV_distal*s18 + c18*l_IV_distal*s17)*(c17*l_IV_distal*s18 + c18*l_IV_distal*s17))
+    w = (c17*c18*l_IV_middle + c17*l_IV_proximal - l_IV_middle*s17*s18)/r
+    phi = ca.atan2(c17*l_IV_distal*s18 + c18*l_IV_distal*s17, -c17*c18*l_IV_distal + l_IV_distal*s17*s18)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -735,20 +800,20 @@ def build_ring_solved_1():
 
 
 def build_ring_solved_2():
-    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+    """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_cmc_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_mcp_abd, ring_pip_flex, ring_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_mcp_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
-    q15 = u[0]
-    q19 = u[1]
+    q14 = u[0]
+    q15 = u[1]
     qf = ca.SX.sym("qf", 3)
-    q14 = qf[0]
-    q16 = qf[1]
-    q17 = qf[2]
+    q16 = qf[0]
+    q18 = qf[1]
+    q19 = qf[2]
     p = ca.SX.sym("p", 8)
     l_IV_metacarpal = p[0]
     l_IV_proximal = p[1]
@@ -758,11 +823,12 @@ def build_ring_solved_2():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((c19*c19*l_IV_distal - l_IV_distal)*(c19*c19*l_IV_distal - l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19))
-    w = -l_IV_proximal*s19/r
-    phi = ca.atan2(c19*c19*l_IV_distal - l_IV_distal, c19*l_IV_distal*s19 + l_IV_middle*s19)
+    c15 = ca.cos(q15)
+    c16 = ca.cos(q16)
+    s15 = ca.sin(q15)
+    r = ca.sqrt((l_IV_distal*s15 + l_IV_middle*s15 + l_IV_proximal*s15)*(l_IV_distal*s15 + l_IV_middle*s15 + l_IV_proximal*s15) + (-c15*c16*l_IV_distal - c15*c16*l_IV_middle - c15*c16*l_IV_proximal)*(-c15*c16*l_IV_distal - c15*c16*l_IV_middle - c15*c16*l_IV_proximal))
+    w = c15*l_IV_metacarpal/r
+    phi = ca.atan2(l_IV_distal*s15 + l_IV_middle*s15 + l_IV_proximal*s15, -c15*c16*l_IV_distal - c15*c16*l_IV_middle - c15*c16*l_IV_proximal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -772,14 +838,121 @@ def build_ring_solved_2():
 def build_ring_solved_3():
     """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_dip_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q16 = u[0]
+    q17 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q14 = qf[0]
+    q15 = qf[1]
+    q19 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_IV_metacarpal = p[0]
+    l_IV_proximal = p[1]
+    l_IV_middle = p[2]
+    l_IV_distal = p[3]
+    base_x_IV = p[4]
+    base_y_IV = p[5]
+    base_z_IV = p[6]
+    base_yaw_IV = p[7]
+    c17 = ca.cos(q17)
+    s17 = ca.sin(q17)
+    r = ca.sqrt((-c17*l_IV_distal - c17*l_IV_middle)*(-c17*l_IV_distal - c17*l_IV_middle) + (l_IV_distal*s17 + l_IV_middle*s17)*(l_IV_distal*s17 + l_IV_middle*s17))
+    w = c17*l_IV_proximal/r
+    phi = ca.atan2(l_IV_distal*s17 + l_IV_middle*s17, -c17*l_IV_distal - c17*l_IV_middle)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("ring_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_ring_solved_4():
+    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q15 = u[0]
-    q19 = u[1]
+    q17 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q14 = qf[0]
+    q16 = qf[1]
+    q19 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_IV_metacarpal = p[0]
+    l_IV_proximal = p[1]
+    l_IV_middle = p[2]
+    l_IV_distal = p[3]
+    base_x_IV = p[4]
+    base_y_IV = p[5]
+    base_z_IV = p[6]
+    base_yaw_IV = p[7]
+    c17 = ca.cos(q17)
+    s17 = ca.sin(q17)
+    r = ca.sqrt((c17*l_IV_distal + c17*l_IV_middle)*(c17*l_IV_distal + c17*l_IV_middle) + (l_IV_distal*s17 + l_IV_middle*s17)*(l_IV_distal*s17 + l_IV_middle*s17))
+    w = -l_IV_proximal*s17/r
+    phi = ca.atan2(c17*l_IV_distal + c17*l_IV_middle, l_IV_distal*s17 + l_IV_middle*s17)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("ring_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_ring_solved_5():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles ring_mcp_flex, ring_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_mcp_abd (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q17 = u[0]
+    q18 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q14 = qf[0]
+    q15 = qf[1]
+    q16 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_IV_metacarpal = p[0]
+    l_IV_proximal = p[1]
+    l_IV_middle = p[2]
+    l_IV_distal = p[3]
+    base_x_IV = p[4]
+    base_y_IV = p[5]
+    base_z_IV = p[6]
+    base_yaw_IV = p[7]
+    c17 = ca.cos(q17)
+    c18 = ca.cos(q18)
+    s17 = ca.sin(q17)
+    s18 = ca.sin(q18)
+    r = ca.sqrt((-c17*c18*l_IV_distal + l_IV_distal*s17*s18)*(-c17*c18*l_IV_distal + l_IV_distal*s17*s18) + (-c17*l_IV_distal*s18 - c18*l_IV_distal*s17)*(-c17*l_IV_distal*s18 - c18*l_IV_distal*s17))
+    w = (c17*l_IV_middle*s18 + c18*l_IV_middle*s17 + l_IV_proximal*s17)/r
+    phi = ca.atan2(-c17*c18*l_IV_distal + l_IV_distal*s17*s18, -c17*l_IV_distal*s18 - c18*l_IV_distal*s17)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("ring_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_ring_solved_6():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_mcp_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q15 = u[0]
+    q18 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
     q16 = qf[1]
@@ -793,30 +966,67 @@ def build_ring_solved_3():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
+    c18 = ca.cos(q18)
     c17 = ca.cos(q17)
-    s19 = ca.sin(q19)
+    s18 = ca.sin(q18)
     s17 = ca.sin(q17)
-    r = ca.sqrt((-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)*(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19) + (-c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17)*(-c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17))
-    w = c17*l_IV_proximal*s19/r
-    phi = ca.atan2(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19, -c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17)
+    r = ca.sqrt((-c17*c18*l_IV_distal + l_IV_distal*s17*s18)*(-c17*c18*l_IV_distal + l_IV_distal*s17*s18) + (c17*l_IV_distal*s18 + c18*l_IV_distal*s17)*(c17*l_IV_distal*s18 + c18*l_IV_distal*s17))
+    w = (c17*c18*l_IV_middle + c17*l_IV_proximal - l_IV_middle*s17*s18)/r
+    phi = ca.atan2(c17*l_IV_distal*s18 + c18*l_IV_distal*s17, -c17*c18*l_IV_distal + l_IV_distal*s17*s18)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_6", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_4():
-    """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_ring_solved_7():
+    """ring_mcp_abd on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_pip_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_flex, ring_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_mcp_abd (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q15 = u[0]
-    q19 = u[1]
+    q18 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q14 = qf[0]
+    q17 = qf[1]
+    q19 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_IV_metacarpal = p[0]
+    l_IV_proximal = p[1]
+    l_IV_middle = p[2]
+    l_IV_distal = p[3]
+    base_x_IV = p[4]
+    base_y_IV = p[5]
+    base_z_IV = p[6]
+    base_yaw_IV = p[7]
+    c18 = ca.cos(q18)
+    c17 = ca.cos(q17)
+    s18 = ca.sin(q18)
+    s17 = ca.sin(q17)
+    r = ca.fabs(c17*c18*l_IV_distal*l_IV_proximal*s18 + c17*c18*l_IV_middle*l_IV_proximal*s18 + c17*l_IV_proximal*l_IV_proximal*s18 + c18*c18*l_IV_distal*l_IV_proximal*s17 + c18*c18*l_IV_middle*l_IV_proximal*s17 - l_IV_distal*l_IV_proximal*s17 - l_IV_middle*l_IV_proximal*s17)
+    w = (-2*c17*c17*c18*l_IV_distal*l_IV_metacarpal*s18 - 2*c17*c17*c18*l_IV_metacarpal*l_IV_middle*s18 - c17*c17*l_IV_metacarpal*l_IV_proximal*s18 - 2*c17*c18*c18*l_IV_distal*l_IV_metacarpal*s17 - 2*c17*c18*c18*l_IV_metacarpal*l_IV_middle*s17 - c17*c18*l_IV_metacarpal*l_IV_proximal*s17 + c17*l_IV_distal*l_IV_metacarpal*s17 + c17*l_IV_metacarpal*l_IV_middle*s17 + c18*l_IV_distal*l_IV_metacarpal*s18 + c18*l_IV_metacarpal*l_IV_middle*s18)/r
+    phi = ca.atan2(0, c17*c18*l_IV_distal*l_IV_proximal*s18 + c17*c18*l_IV_middle*l_IV_proximal*s18 + c17*l_IV_proximal*l_IV_proximal*s18 + c18*c18*l_IV_distal*l_IV_proximal*s17 + c18*c18*l_IV_middle*l_IV_proximal*s17 - l_IV_distal*l_IV_proximal*s17 - l_IV_middle*l_IV_proximal*s17)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("ring_solved_7", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_ring_solved_8():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_pip_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q15 = u[0]
+    q17 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
     q16 = qf[1]
@@ -830,18 +1040,18 @@ def build_ring_solved_4():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((c19*c19*l_IV_distal - l_IV_distal)*(c19*c19*l_IV_distal - l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19))
-    w = 0
-    phi = ca.atan2(c19*c19*l_IV_distal - l_IV_distal, c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)
+    c17 = ca.cos(q17)
+    s17 = ca.sin(q17)
+    r = ca.sqrt(c17*c17*l_IV_distal*l_IV_distal + l_IV_distal*l_IV_distal*s17*s17)
+    w = (c17*l_IV_middle + c17*l_IV_proximal)/r
+    phi = ca.atan2(l_IV_distal*s17, -c17*l_IV_distal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_8", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_5():
+def build_ring_solved_9():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
@@ -875,10 +1085,10 @@ def build_ring_solved_5():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_9", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_6():
+def build_ring_solved_10():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_pip_flex (rad)
@@ -912,24 +1122,24 @@ def build_ring_solved_6():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_6", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_10", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_7():
-    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_ring_solved_11():
+    """ring_cmc_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_mcp_abd, ring_mcp_flex, ring_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_cmc_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
-    q16 = u[0]
-    q19 = u[1]
+    q14 = u[0]
+    q18 = u[1]
     qf = ca.SX.sym("qf", 3)
-    q14 = qf[0]
-    q15 = qf[1]
-    q17 = qf[2]
+    q16 = qf[0]
+    q17 = qf[1]
+    q19 = qf[2]
     p = ca.SX.sym("p", 8)
     l_IV_metacarpal = p[0]
     l_IV_proximal = p[1]
@@ -939,65 +1149,68 @@ def build_ring_solved_7():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((c19*c19*l_IV_distal - l_IV_distal)*(c19*c19*l_IV_distal - l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19))
-    w = -l_IV_proximal*s19/r
-    phi = ca.atan2(c19*c19*l_IV_distal - l_IV_distal, c19*l_IV_distal*s19 + l_IV_middle*s19)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_7", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_ring_solved_8():
-    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_mcp_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q16 = u[0]
-    q19 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q14 = qf[0]
-    q15 = qf[1]
-    q17 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_IV_metacarpal = p[0]
-    l_IV_proximal = p[1]
-    l_IV_middle = p[2]
-    l_IV_distal = p[3]
-    base_x_IV = p[4]
-    base_y_IV = p[5]
-    base_z_IV = p[6]
-    base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
+    c18 = ca.cos(q18)
+    c16 = ca.cos(q16)
     c17 = ca.cos(q17)
-    s19 = ca.sin(q19)
+    s18 = ca.sin(q18)
     s17 = ca.sin(q17)
-    r = ca.sqrt((-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)*(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19) + (-c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17)*(-c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17))
-    w = c17*l_IV_proximal*s19/r
-    phi = ca.atan2(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19, -c17*c19*l_IV_distal*s19 - c17*l_IV_middle*s19 - c19*c19*l_IV_distal*s17 + l_IV_distal*s17)
+    r = ca.sqrt((-2*c16*c17*c17*c18*c18*l_IV_distal*l_IV_metacarpal - 2*c16*c17*c17*c18*c18*l_IV_metacarpal*l_IV_middle - c16*c17*c17*c18*l_IV_metacarpal*l_IV_proximal + c16*c17*c17*l_IV_distal*l_IV_metacarpal + c16*c17*c17*l_IV_metacarpal*l_IV_middle + 2*c16*c17*c18*l_IV_distal*l_IV_metacarpal*s17*s18 + 2*c16*c17*c18*l_IV_metacarpal*l_IV_middle*s17*s18 + c16*c17*l_IV_metacarpal*l_IV_proximal*s17*s18 + c16*c18*c18*l_IV_distal*l_IV_metacarpal + c16*c18*c18*l_IV_metacarpal*l_IV_middle + c16*c18*l_IV_metacarpal*l_IV_proximal - c17*c18*c18*l_IV_distal*l_IV_proximal - c17*c18*c18*l_IV_middle*l_IV_proximal + c17*l_IV_distal*l_IV_proximal + c17*l_IV_middle*l_IV_proximal + c18*l_IV_distal*l_IV_proximal*s17*s18 + c18*l_IV_middle*l_IV_proximal*s17*s18 + l_IV_proximal*l_IV_proximal*s17*s18)*(-2*c16*c17*c17*c18*c18*l_IV_distal*l_IV_metacarpal - 2*c16*c17*c17*c18*c18*l_IV_metacarpal*l_IV_middle - c16*c17*c17*c18*l_IV_metacarpal*l_IV_proximal + c16*c17*c17*l_IV_distal*l_IV_metacarpal + c16*c17*c17*l_IV_metacarpal*l_IV_middle + 2*c16*c17*c18*l_IV_distal*l_IV_metacarpal*s17*s18 + 2*c16*c17*c18*l_IV_metacarpal*l_IV_middle*s17*s18 + c16*c17*l_IV_metacarpal*l_IV_proximal*s17*s18 + c16*c18*c18*l_IV_distal*l_IV_metacarpal + c16*c18*c18*l_IV_metacarpal*l_IV_middle + c16*c18*l_IV_metacarpal*l_IV_proximal - c17*c18*c18*l_IV_distal*l_IV_proximal - c17*c18*c18*l_IV_middle*l_IV_proximal + c17*l_IV_distal*l_IV_proximal + c17*l_IV_middle*l_IV_proximal + c18*l_IV_distal*l_IV_proximal*s17*s18 + c18*l_IV_middle*l_IV_proximal*s17*s18 + l_IV_proximal*l_IV_proximal*s17*s18) + (-2*c16*c16*c17*c17*c18*l_IV_distal*l_IV_metacarpal*s18 - 2*c16*c16*c17*c17*c18*l_IV_metacarpal*l_IV_middle*s18 - c16*c16*c17*c17*l_IV_metacarpal*l_IV_proximal*s18 - 2*c16*c16*c17*c18*c18*l_IV_distal*l_IV_metacarpal*s17 - 2*c16*c16*c17*c18*c18*l_IV_metacarpal*l_IV_middle*s17 - c16*c16*c17*c18*l_IV_metacarpal*l_IV_proximal*s17 + c16*c16*c17*l_IV_distal*l_IV_metacarpal*s17 + c16*c16*c17*l_IV_metacarpal*l_IV_middle*s17 + c16*c16*c18*l_IV_distal*l_IV_metacarpal*s18 + c16*c16*c18*l_IV_metacarpal*l_IV_middle*s18 - c16*c17*c18*l_IV_distal*l_IV_proximal*s18 - c16*c17*c18*l_IV_middle*l_IV_proximal*s18 - c16*c17*l_IV_metacarpal*l_IV_metacarpal*s18 - c16*c17*l_IV_proximal*l_IV_proximal*s18 - c16*c18*c18*l_IV_distal*l_IV_proximal*s17 - c16*c18*c18*l_IV_middle*l_IV_proximal*s17 - c16*c18*l_IV_metacarpal*l_IV_metacarpal*s17 + c16*l_IV_distal*l_IV_proximal*s17 + c16*l_IV_middle*l_IV_proximal*s17 - l_IV_metacarpal*l_IV_proximal*s18)*(-2*c16*c16*c17*c17*c18*l_IV_distal*l_IV_metacarpal*s18 - 2*c16*c16*c17*c17*c18*l_IV_metacarpal*l_IV_middle*s18 - c16*c16*c17*c17*l_IV_metacarpal*l_IV_proximal*s18 - 2*c16*c16*c17*c18*c18*l_IV_distal*l_IV_metacarpal*s17 - 2*c16*c16*c17*c18*c18*l_IV_metacarpal*l_IV_middle*s17 - c16*c16*c17*c18*l_IV_metacarpal*l_IV_proximal*s17 + c16*c16*c17*l_IV_distal*l_IV_metacarpal*s17 + c16*c16*c17*l_IV_metacarpal*l_IV_middle*s17 + c16*c16*c18*l_IV_distal*l_IV_metacarpal*s18 + c16*c16*c18*l_IV_metacarpal*l_IV_middle*s18 - c16*c17*c18*l_IV_distal*l_IV_proximal*s18 - c16*c17*c18*l_IV_middle*l_IV_proximal*s18 - c16*c17*l_IV_metacarpal*l_IV_metacarpal*s18 - c16*c17*l_IV_proximal*l_IV_proximal*s18 - c16*c18*c18*l_IV_distal*l_IV_proximal*s17 - c16*c18*c18*l_IV_middle*l_IV_proximal*s17 - c16*c18*l_IV_metacarpal*l_IV_metacarpal*s17 + c16*l_IV_distal*l_IV_proximal*s17 + c16*l_IV_middle*l_IV_proximal*s17 - l_IV_metacarpal*l_IV_proximal*s18))
+    w = 0
+    phi = ca.atan2(-2*c16*c17*c17*c18*c18*l_IV_distal*l_IV_metacarpal - 2*c16*c17*c17*c18*c18*l_IV_metacarpal*l_IV_middle - c16*c17*c17*c18*l_IV_metacarpal*l_IV_proximal + c16*c17*c17*l_IV_distal*l_IV_metacarpal + c16*c17*c17*l_IV_metacarpal*l_IV_middle + 2*c16*c17*c18*l_IV_distal*l_IV_metacarpal*s17*s18 + 2*c16*c17*c18*l_IV_metacarpal*l_IV_middle*s17*s18 + c16*c17*l_IV_metacarpal*l_IV_proximal*s17*s18 + c16*c18*c18*l_IV_distal*l_IV_metacarpal + c16*c18*c18*l_IV_metacarpal*l_IV_middle + c16*c18*l_IV_metacarpal*l_IV_proximal - c17*c18*c18*l_IV_distal*l_IV_proximal - c17*c18*c18*l_IV_middle*l_IV_proximal + c17*l_IV_distal*l_IV_proximal + c17*l_IV_middle*l_IV_proximal + c18*l_IV_distal*l_IV_proximal*s17*s18 + c18*l_IV_middle*l_IV_proximal*s17*s18 + l_IV_proximal*l_IV_proximal*s17*s18, -2*c16*c16*c17*c17*c18*l_IV_distal*l_IV_metacarpal*s18 - 2*c16*c16*c17*c17*c18*l_IV_metacarpal*l_IV_middle*s18 - c16*c16*c17*c17*l_IV_metacarpal*l_IV_proximal*s18 - 2*c16*c16*c17*c18*c18*l_IV_distal*l_IV_metacarpal*s17 - 2*c16*c16*c17*c18*c18*l_IV_metacarpal*l_IV_middle*s17 - c16*c16*c17*c18*l_IV_metacarpal*l_IV_proximal*s17 + c16*c16*c17*l_IV_distal*l_IV_metacarpal*s17 + c16*c16*c17*l_IV_metacarpal*l_IV_middle*s17 + c16*c16*c18*l_IV_distal*l_IV_metacarpal*s18 + c16*c16*c18*l_IV_metacarpal*l_IV_middle*s18 - c16*c17*c18*l_IV_distal*l_IV_proximal*s18 - c16*c17*c18*l_IV_middle*l_IV_proximal*s18 - c16*c17*l_IV_metacarpal*l_IV_metacarpal*s18 - c16*c17*l_IV_proximal*l_IV_proximal*s18 - c16*c18*c18*l_IV_distal*l_IV_proximal*s17 - c16*c18*c18*l_IV_middle*l_IV_proximal*s17 - c16*c18*l_IV_metacarpal*l_IV_metacarpal*s17 + c16*l_IV_distal*l_IV_proximal*s17 + c16*l_IV_middle*l_IV_proximal*s17 - l_IV_metacarpal*l_IV_proximal*s18)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_8", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_11", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_9():
-    """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_ring_solved_12():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_mcp_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q16 = u[0]
+    q18 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q14 = qf[0]
+    q15 = qf[1]
+    q17 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_IV_metacarpal = p[0]
+    l_IV_proximal = p[1]
+    l_IV_middle = p[2]
+    l_IV_distal = p[3]
+    base_x_IV = p[4]
+    base_y_IV = p[5]
+    base_z_IV = p[6]
+    base_yaw_IV = p[7]
+    c18 = ca.cos(q18)
+    c17 = ca.cos(q17)
+    s18 = ca.sin(q18)
+    s17 = ca.sin(q17)
+    r = ca.sqrt((-c17*c18*l_IV_distal + l_IV_distal*s17*s18)*(-c17*c18*l_IV_distal + l_IV_distal*s17*s18) + (c17*l_IV_distal*s18 + c18*l_IV_distal*s17)*(c17*l_IV_distal*s18 + c18*l_IV_distal*s17))
+    w = (c17*c18*l_IV_middle + c17*l_IV_proximal - l_IV_middle*s17*s18)/r
+    phi = ca.atan2(c17*l_IV_distal*s18 + c18*l_IV_distal*s17, -c17*c18*l_IV_distal + l_IV_distal*s17*s18)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("ring_solved_12", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_ring_solved_13():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_mcp_flex (rad)
     Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_cmc_flex, ring_pip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q16 = u[0]
-    q19 = u[1]
+    q17 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
     q15 = qf[1]
@@ -1011,18 +1224,18 @@ def build_ring_solved_9():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((c19*c19*l_IV_distal - l_IV_distal)*(c19*c19*l_IV_distal - l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19))
-    w = 0
-    phi = ca.atan2(c19*c19*l_IV_distal - l_IV_distal, c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)
+    c17 = ca.cos(q17)
+    s17 = ca.sin(q17)
+    r = ca.sqrt(c17*c17*l_IV_distal*l_IV_distal + l_IV_distal*l_IV_distal*s17*s17)
+    w = (c17*l_IV_middle + c17*l_IV_proximal)/r
+    phi = ca.atan2(l_IV_distal*s17, -c17*l_IV_distal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_9", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_13", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_10():
+def build_ring_solved_14():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_dip_flex (rad)
@@ -1056,10 +1269,10 @@ def build_ring_solved_10():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_10", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_14", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_11():
+def build_ring_solved_15():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_mcp_abd, ring_pip_flex (rad)
@@ -1093,20 +1306,20 @@ def build_ring_solved_11():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_11", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_15", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_12():
-    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_ring_solved_16():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_pip_flex (rad)
     Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_mcp_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q15 = u[0]
-    q19 = u[1]
+    q18 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
     q16 = qf[1]
@@ -1120,65 +1333,28 @@ def build_ring_solved_12():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((-c19*c19*l_IV_distal + l_IV_distal)*(-c19*c19*l_IV_distal + l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19))
-    w = 0
-    phi = ca.atan2(c19*l_IV_distal*s19 + l_IV_middle*s19, -c19*c19*l_IV_distal + l_IV_distal)
+    c18 = ca.cos(q18)
+    s18 = ca.sin(q18)
+    r = ca.sqrt(c18*c18*l_IV_distal*l_IV_distal + l_IV_distal*l_IV_distal*s18*s18)
+    w = -l_IV_middle*s18/r
+    phi = ca.atan2(c18*l_IV_distal, l_IV_distal*s18)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_12", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_16", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_13():
-    """ring_pip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_ring_solved_17():
+    """ring_dip_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_mcp_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_pip_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q15 = u[0]
-    q19 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q14 = qf[0]
-    q16 = qf[1]
-    q17 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_IV_metacarpal = p[0]
-    l_IV_proximal = p[1]
-    l_IV_middle = p[2]
-    l_IV_distal = p[3]
-    base_x_IV = p[4]
-    base_y_IV = p[5]
-    base_z_IV = p[6]
-    base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    c17 = ca.cos(q17)
-    s19 = ca.sin(q19)
-    s17 = ca.sin(q17)
-    r = ca.sqrt((-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)*(-c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19) + (c17*c19*l_IV_distal*s19 + c17*l_IV_middle*s19 + c19*c19*l_IV_distal*s17 - l_IV_distal*s17)*(c17*c19*l_IV_distal*s19 + c17*l_IV_middle*s19 + c19*c19*l_IV_distal*s17 - l_IV_distal*s17))
-    w = -l_IV_proximal*s17*s19/r
-    phi = ca.atan2(c17*c19*l_IV_distal*s19 + c17*l_IV_middle*s19 + c19*c19*l_IV_distal*s17 - l_IV_distal*s17, -c17*c19*c19*l_IV_distal + c17*l_IV_distal + c19*l_IV_distal*s17*s19 + l_IV_middle*s17*s19)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_13", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_ring_solved_14():
-    """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_mcp_flex (rad)
     Input ``qf`` (3): the fixed joint angles ring_cmc_abd, ring_mcp_abd, ring_pip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for ring_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q15 = u[0]
-    q19 = u[1]
+    q17 = u[1]
     qf = ca.SX.sym("qf", 3)
     q14 = qf[0]
     q16 = qf[1]
@@ -1192,18 +1368,18 @@ def build_ring_solved_14():
     base_y_IV = p[5]
     base_z_IV = p[6]
     base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((-c19*c19*l_IV_distal + l_IV_distal)*(-c19*c19*l_IV_distal + l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19))
-    w = 0
-    phi = ca.atan2(c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19, -c19*c19*l_IV_distal + l_IV_distal)
+    c17 = ca.cos(q17)
+    s17 = ca.sin(q17)
+    r = ca.sqrt(c17*c17*l_IV_distal*l_IV_distal + l_IV_distal*l_IV_distal*s17*s17)
+    w = (-l_IV_middle*s17 - l_IV_proximal*s17)/r
+    phi = ca.atan2(c17*l_IV_distal, l_IV_distal*s17)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_14", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_17", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_15():
+def build_ring_solved_18():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
@@ -1237,10 +1413,10 @@ def build_ring_solved_15():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_15", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_18", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_16():
+def build_ring_solved_19():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_pip_flex (rad)
@@ -1274,10 +1450,10 @@ def build_ring_solved_16():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_16", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_19", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_17():
+def build_ring_solved_20():
     """ring_mcp_abd on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
@@ -1311,10 +1487,10 @@ def build_ring_solved_17():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_17", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_20", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_18():
+def build_ring_solved_21():
     """ring_mcp_abd on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
@@ -1348,10 +1524,10 @@ def build_ring_solved_18():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_18", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_21", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_19():
+def build_ring_solved_22():
     """ring_mcp_abd on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_dip_flex (rad)
@@ -1387,10 +1563,10 @@ def build_ring_solved_19():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_19", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_22", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_20():
+def build_ring_solved_23():
     """ring_mcp_abd on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_flex, ring_pip_flex (rad)
@@ -1426,46 +1602,10 @@ def build_ring_solved_20():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_20", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_23", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_21():
-    """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_flex, ring_mcp_abd, ring_pip_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_mcp_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q14 = u[0]
-    q19 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q15 = qf[0]
-    q16 = qf[1]
-    q18 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_IV_metacarpal = p[0]
-    l_IV_proximal = p[1]
-    l_IV_middle = p[2]
-    l_IV_distal = p[3]
-    base_x_IV = p[4]
-    base_y_IV = p[5]
-    base_z_IV = p[6]
-    base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    c16 = ca.cos(q16)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((c19*c19*l_IV_distal - l_IV_distal)*(c19*c19*l_IV_distal - l_IV_distal) + (c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)*(c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19))
-    w = -c16*l_IV_metacarpal*s19/r
-    phi = ca.atan2(c19*c19*l_IV_distal - l_IV_distal, c19*l_IV_distal*s19 + l_IV_middle*s19 + l_IV_proximal*s19)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_21", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_ring_solved_22():
+def build_ring_solved_24():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_dip_flex (rad)
@@ -1500,10 +1640,10 @@ def build_ring_solved_22():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_22", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_24", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_23():
+def build_ring_solved_25():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_pip_flex (rad)
@@ -1538,48 +1678,10 @@ def build_ring_solved_23():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_23", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_25", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_24():
-    """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_cmc_flex, ring_mcp_abd, ring_pip_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_mcp_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q14 = u[0]
-    q19 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q15 = qf[0]
-    q16 = qf[1]
-    q18 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_IV_metacarpal = p[0]
-    l_IV_proximal = p[1]
-    l_IV_middle = p[2]
-    l_IV_distal = p[3]
-    base_x_IV = p[4]
-    base_y_IV = p[5]
-    base_z_IV = p[6]
-    base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    c15 = ca.cos(q15)
-    c16 = ca.cos(q16)
-    s19 = ca.sin(q19)
-    s15 = ca.sin(q15)
-    r = ca.sqrt((-c15*c19*c19*l_IV_distal + c15*l_IV_distal + c16*c19*l_IV_distal*s15*s19 + c16*l_IV_middle*s15*s19 + c16*l_IV_proximal*s15*s19)*(-c15*c19*c19*l_IV_distal + c15*l_IV_distal + c16*c19*l_IV_distal*s15*s19 + c16*l_IV_middle*s15*s19 + c16*l_IV_proximal*s15*s19) + (-c15*c19*l_IV_distal*s19 - c15*l_IV_middle*s19 - c15*l_IV_proximal*s19 - c16*c19*c19*l_IV_distal*s15 + c16*l_IV_distal*s15)*(-c15*c19*l_IV_distal*s19 - c15*l_IV_middle*s19 - c15*l_IV_proximal*s19 - c16*c19*c19*l_IV_distal*s15 + c16*l_IV_distal*s15))
-    w = c15*c16*l_IV_metacarpal*s19/r
-    phi = ca.atan2(-c15*c19*c19*l_IV_distal + c15*l_IV_distal + c16*c19*l_IV_distal*s15*s19 + c16*l_IV_middle*s15*s19 + c16*l_IV_proximal*s15*s19, -c15*c19*l_IV_distal*s19 - c15*l_IV_middle*s19 - c15*l_IV_proximal*s19 - c16*c19*c19*l_IV_distal*s15 + c16*l_IV_distal*s15)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_24", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_ring_solved_25():
+def build_ring_solved_26():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_dip_flex (rad)
@@ -1616,10 +1718,10 @@ def build_ring_solved_25():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_25", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("ring_solved_26", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_ring_solved_26():
+def build_ring_solved_27():
     """ring_mcp_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_pip_flex (rad)
@@ -1653,42 +1755,6 @@ def build_ring_solved_26():
     r = ca.sqrt((-2*c15*c18*c18*c19*c19*l_IV_distal*l_IV_distal - 2*c15*c18*c18*c19*l_IV_distal*l_IV_middle + c15*c18*c18*l_IV_distal*l_IV_distal - c15*c18*c18*l_IV_middle*l_IV_middle + 2*c15*c18*c19*l_IV_distal*l_IV_distal*s18*s19 + 2*c15*c18*l_IV_distal*l_IV_middle*s18*s19 + c15*c19*c19*l_IV_distal*l_IV_distal + 2*c15*c19*l_IV_distal*l_IV_middle + c15*l_IV_middle*l_IV_middle + 2*c16*c18*c18*c19*l_IV_distal*l_IV_distal*s15*s19 + 2*c16*c18*c18*l_IV_distal*l_IV_middle*s15*s19 + 2*c16*c18*c19*c19*l_IV_distal*l_IV_distal*s15*s18 + 2*c16*c18*c19*l_IV_distal*l_IV_middle*s15*s18 - c16*c18*l_IV_distal*l_IV_distal*s15*s18 + c16*c18*l_IV_distal*l_IV_proximal*s15*s19 + c16*c18*l_IV_middle*l_IV_middle*s15*s18 - c16*c19*l_IV_distal*l_IV_distal*s15*s19 + c16*c19*l_IV_distal*l_IV_proximal*s15*s18 - c16*l_IV_distal*l_IV_middle*s15*s19 + c16*l_IV_middle*l_IV_proximal*s15*s18)*(-2*c15*c18*c18*c19*c19*l_IV_distal*l_IV_distal - 2*c15*c18*c18*c19*l_IV_distal*l_IV_middle + c15*c18*c18*l_IV_distal*l_IV_distal - c15*c18*c18*l_IV_middle*l_IV_middle + 2*c15*c18*c19*l_IV_distal*l_IV_distal*s18*s19 + 2*c15*c18*l_IV_distal*l_IV_middle*s18*s19 + c15*c19*c19*l_IV_distal*l_IV_distal + 2*c15*c19*l_IV_distal*l_IV_middle + c15*l_IV_middle*l_IV_middle + 2*c16*c18*c18*c19*l_IV_distal*l_IV_distal*s15*s19 + 2*c16*c18*c18*l_IV_distal*l_IV_middle*s15*s19 + 2*c16*c18*c19*c19*l_IV_distal*l_IV_distal*s15*s18 + 2*c16*c18*c19*l_IV_distal*l_IV_middle*s15*s18 - c16*c18*l_IV_distal*l_IV_distal*s15*s18 + c16*c18*l_IV_distal*l_IV_proximal*s15*s19 + c16*c18*l_IV_middle*l_IV_middle*s15*s18 - c16*c19*l_IV_distal*l_IV_distal*s15*s19 + c16*c19*l_IV_distal*l_IV_proximal*s15*s18 - c16*l_IV_distal*l_IV_middle*s15*s19 + c16*l_IV_middle*l_IV_proximal*s15*s18) + (-2*c15*c18*c18*c19*l_IV_distal*l_IV_distal*s19 - 2*c15*c18*c18*l_IV_distal*l_IV_middle*s19 - 2*c15*c18*c19*c19*l_IV_distal*l_IV_distal*s18 - 2*c15*c18*c19*l_IV_distal*l_IV_middle*s18 + c15*c18*l_IV_distal*l_IV_distal*s18 - c15*c18*l_IV_distal*l_IV_proximal*s19 - c15*c18*l_IV_middle*l_IV_middle*s18 + c15*c19*l_IV_distal*l_IV_distal*s19 - c15*c19*l_IV_distal*l_IV_proximal*s18 + c15*l_IV_distal*l_IV_middle*s19 - c15*l_IV_middle*l_IV_proximal*s18 - 2*c16*c18*c18*c19*c19*l_IV_distal*l_IV_distal*s15 - 2*c16*c18*c18*c19*l_IV_distal*l_IV_middle*s15 + c16*c18*c18*l_IV_distal*l_IV_distal*s15 - c16*c18*c18*l_IV_middle*l_IV_middle*s15 + 2*c16*c18*c19*l_IV_distal*l_IV_distal*s15*s18*s19 + 2*c16*c18*l_IV_distal*l_IV_middle*s15*s18*s19 + c16*c19*c19*l_IV_distal*l_IV_distal*s15 + 2*c16*c19*l_IV_distal*l_IV_middle*s15 + c16*l_IV_middle*l_IV_middle*s15)*(-2*c15*c18*c18*c19*l_IV_distal*l_IV_distal*s19 - 2*c15*c18*c18*l_IV_distal*l_IV_middle*s19 - 2*c15*c18*c19*c19*l_IV_distal*l_IV_distal*s18 - 2*c15*c18*c19*l_IV_distal*l_IV_middle*s18 + c15*c18*l_IV_distal*l_IV_distal*s18 - c15*c18*l_IV_distal*l_IV_proximal*s19 - c15*c18*l_IV_middle*l_IV_middle*s18 + c15*c19*l_IV_distal*l_IV_distal*s19 - c15*c19*l_IV_distal*l_IV_proximal*s18 + c15*l_IV_distal*l_IV_middle*s19 - c15*l_IV_middle*l_IV_proximal*s18 - 2*c16*c18*c18*c19*c19*l_IV_distal*l_IV_distal*s15 - 2*c16*c18*c18*c19*l_IV_distal*l_IV_middle*s15 + c16*c18*c18*l_IV_distal*l_IV_distal*s15 - c16*c18*c18*l_IV_middle*l_IV_middle*s15 + 2*c16*c18*c19*l_IV_distal*l_IV_distal*s15*s18*s19 + 2*c16*c18*l_IV_distal*l_IV_middle*s15*s18*s19 + c16*c19*c19*l_IV_distal*l_IV_distal*s15 + 2*c16*c19*l_IV_distal*l_IV_middle*s15 + c16*l_IV_middle*l_IV_middle*s15))
     w = (c15*c16*c18*l_IV_distal*l_IV_metacarpal*s19 + c15*c16*c19*l_IV_distal*l_IV_metacarpal*s18 + c15*c16*l_IV_metacarpal*l_IV_middle*s18)/r
     phi = ca.atan2(-2*c15*c18*c18*c19*c19*l_IV_distal*l_IV_distal - 2*c15*c18*c18*c19*l_IV_distal*l_IV_middle + c15*c18*c18*l_IV_distal*l_IV_distal - c15*c18*c18*l_IV_middle*l_IV_middle + 2*c15*c18*c19*l_IV_distal*l_IV_distal*s18*s19 + 2*c15*c18*l_IV_distal*l_IV_middle*s18*s19 + c15*c19*c19*l_IV_distal*l_IV_distal + 2*c15*c19*l_IV_distal*l_IV_middle + c15*l_IV_middle*l_IV_middle + 2*c16*c18*c18*c19*l_IV_distal*l_IV_distal*s15*s19 + 2*c16*c18*c18*l_IV_distal*l_IV_middle*s15*s19 + 2*c16*c18*c19*c19*l_IV_distal*l_IV_distal*s15*s18 + 2*c16*c18*c19*l_IV_distal*l_IV_middle*s15*s18 - c16*c18*l_IV_distal*l_IV_distal*s15*s18 + c16*c18*l_IV_distal*l_IV_proximal*s15*s19 + c16*c18*l_IV_middle*l_IV_middle*s15*s18 - c16*c19*l_IV_distal*l_IV_distal*s15*s19 + c16*c19*l_IV_distal*l_IV_proximal*s15*s18 - c16*l_IV_distal*l_IV_middle*s15*s19 + c16*l_IV_middle*l_IV_proximal*s15*s18, -2*c15*c18*c18*c19*l_IV_distal*l_IV_distal*s19 - 2*c15*c18*c18*l_IV_distal*l_IV_middle*s19 - 2*c15*c18*c19*c19*l_IV_distal*l_IV_distal*s18 - 2*c15*c18*c19*l_IV_distal*l_IV_middle*s18 + c15*c18*l_IV_distal*l_IV_distal*s18 - c15*c18*l_IV_distal*l_IV_proximal*s19 - c15*c18*l_IV_middle*l_IV_middle*s18 + c15*c19*l_IV_distal*l_IV_distal*s19 - c15*c19*l_IV_distal*l_IV_proximal*s18 + c15*l_IV_distal*l_IV_middle*s19 - c15*l_IV_middle*l_IV_proximal*s18 - 2*c16*c18*c18*c19*c19*l_IV_distal*l_IV_distal*s15 - 2*c16*c18*c18*c19*l_IV_distal*l_IV_middle*s15 + c16*c18*c18*l_IV_distal*l_IV_distal*s15 - c16*c18*c18*l_IV_middle*l_IV_middle*s15 + 2*c16*c18*c19*l_IV_distal*l_IV_distal*s15*s18*s19 + 2*c16*c18*l_IV_distal*l_IV_middle*s15*s18*s19 + c16*c19*c19*l_IV_distal*l_IV_distal*s15 + 2*c16*c19*l_IV_distal*l_IV_middle*s15 + c16*l_IV_middle*l_IV_middle*s15)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("ring_solved_26", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_ring_solved_27():
-    """ring_cmc_flex on a singular set of the ring: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles ring_cmc_abd, ring_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles ring_mcp_abd, ring_mcp_flex, ring_pip_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for ring_cmc_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q14 = u[0]
-    q19 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q16 = qf[0]
-    q17 = qf[1]
-    q18 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_IV_metacarpal = p[0]
-    l_IV_proximal = p[1]
-    l_IV_middle = p[2]
-    l_IV_distal = p[3]
-    base_x_IV = p[4]
-    base_y_IV = p[5]
-    base_z_IV = p[6]
-    base_yaw_IV = p[7]
-    c19 = ca.cos(q19)
-    c16 = ca.cos(q16)
-    s19 = ca.sin(q19)
-    r = ca.sqrt((c19*c19*l_IV_distal - l_IV_distal)*(c19*c19*l_IV_distal - l_IV_distal) + (c16*c19*l_IV_distal*s19 + c16*l_IV_middle*s19 + c16*l_IV_proximal*s19 + l_IV_metacarpal*s19)*(c16*c19*l_IV_distal*s19 + c16*l_IV_middle*s19 + c16*l_IV_proximal*s19 + l_IV_metacarpal*s19))
-    w = 0
-    phi = ca.atan2(c19*c19*l_IV_distal - l_IV_distal, c16*c19*l_IV_distal*s19 + c16*l_IV_middle*s19 + c16*l_IV_proximal*s19 + l_IV_metacarpal*s19)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -2007,18 +2073,18 @@ def build_ring_solved_35():
 def build_small_solved_0():
     """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_mcp_flex, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_mcp_abd (rad)
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
-    q23 = u[0]
-    q25 = u[1]
+    q21 = u[0]
+    q23 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
-    q21 = qf[1]
-    q22 = qf[2]
+    q22 = qf[1]
+    q25 = qf[2]
     p = ca.SX.sym("p", 8)
     l_V_metacarpal = p[0]
     l_V_proximal = p[1]
@@ -2029,12 +2095,10 @@ def build_small_solved_0():
     base_z_V = p[6]
     base_yaw_V = p[7]
     c23 = ca.cos(q23)
-    c25 = ca.cos(q25)
     s23 = ca.sin(q23)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)*(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25) + (-c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23)*(-c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23))
-    w = c23*l_V_proximal*s25/r
-    phi = ca.atan2(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25, -c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23)
+    r = ca.sqrt((-c23*l_V_distal - c23*l_V_middle)*(-c23*l_V_distal - c23*l_V_middle) + (l_V_distal*s23 + l_V_middle*s23)*(l_V_distal*s23 + l_V_middle*s23))
+    w = c23*l_V_proximal/r
+    phi = ca.atan2(l_V_distal*s23 + l_V_middle*s23, -c23*l_V_distal - c23*l_V_middle)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -2042,16 +2106,16 @@ def build_small_solved_0():
 
 
 def build_small_solved_1():
-    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_mcp_flex, small_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles small_mcp_flex, small_pip_flex (rad)
     Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_mcp_abd (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q23 = u[0]
-    q25 = u[1]
+    q24 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
     q21 = qf[1]
@@ -2066,12 +2130,12 @@ def build_small_solved_1():
     base_z_V = p[6]
     base_yaw_V = p[7]
     c23 = ca.cos(q23)
-    c25 = ca.cos(q25)
+    c24 = ca.cos(q24)
     s23 = ca.sin(q23)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)*(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25) + (c23*c25*l_V_distal*s25 + c23*l_V_middle*s25 + c25*c25*l_V_distal*s23 - l_V_distal*s23)*(c23*c25*l_V_distal*s25 + c23*l_V_middle*s25 + c25*c25*l_V_distal*s23 - l_V_distal*s23))
-    w = -l_V_proximal*s23*s25/r
-    phi = ca.atan2(c23*c25*l_V_distal*s25 + c23*l_V_middle*s25 + c25*c25*l_V_distal*s23 - l_V_distal*s23, -c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)
+    s24 = ca.sin(q24)
+    r = ca.sqrt((-c23*c24*l_V_distal + l_V_distal*s23*s24)*(-c23*c24*l_V_distal + l_V_distal*s23*s24) + (c23*l_V_distal*s24 + c24*l_V_distal*s23)*(c23*l_V_distal*s24 + c24*l_V_distal*s23))
+    w = (c23*c24*l_V_middle + c23*l_V_proximal - l_V_middle*s23*s24)/r
+    phi = ca.atan2(c23*l_V_distal*s24 + c24*l_V_distal*s23, -c23*c24*l_V_distal + l_V_distal*s23*s24)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -2079,20 +2143,20 @@ def build_small_solved_1():
 
 
 def build_small_solved_2():
-    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+    """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles small_cmc_abd, small_cmc_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_mcp_abd, small_pip_flex, small_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_mcp_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
-    q21 = u[0]
-    q25 = u[1]
+    q20 = u[0]
+    q21 = u[1]
     qf = ca.SX.sym("qf", 3)
-    q20 = qf[0]
-    q22 = qf[1]
-    q23 = qf[2]
+    q22 = qf[0]
+    q24 = qf[1]
+    q25 = qf[2]
     p = ca.SX.sym("p", 8)
     l_V_metacarpal = p[0]
     l_V_proximal = p[1]
@@ -2102,11 +2166,12 @@ def build_small_solved_2():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((c25*c25*l_V_distal - l_V_distal)*(c25*c25*l_V_distal - l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25)*(c25*l_V_distal*s25 + l_V_middle*s25))
-    w = -l_V_proximal*s25/r
-    phi = ca.atan2(c25*c25*l_V_distal - l_V_distal, c25*l_V_distal*s25 + l_V_middle*s25)
+    c21 = ca.cos(q21)
+    c22 = ca.cos(q22)
+    s21 = ca.sin(q21)
+    r = ca.sqrt((l_V_distal*s21 + l_V_middle*s21 + l_V_proximal*s21)*(l_V_distal*s21 + l_V_middle*s21 + l_V_proximal*s21) + (-c21*c22*l_V_distal - c21*c22*l_V_middle - c21*c22*l_V_proximal)*(-c21*c22*l_V_distal - c21*c22*l_V_middle - c21*c22*l_V_proximal))
+    w = c21*l_V_metacarpal/r
+    phi = ca.atan2(l_V_distal*s21 + l_V_middle*s21 + l_V_proximal*s21, -c21*c22*l_V_distal - c21*c22*l_V_middle - c21*c22*l_V_proximal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -2116,14 +2181,121 @@ def build_small_solved_2():
 def build_small_solved_3():
     """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles small_mcp_abd, small_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_dip_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q22 = u[0]
+    q23 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q20 = qf[0]
+    q21 = qf[1]
+    q25 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_V_metacarpal = p[0]
+    l_V_proximal = p[1]
+    l_V_middle = p[2]
+    l_V_distal = p[3]
+    base_x_V = p[4]
+    base_y_V = p[5]
+    base_z_V = p[6]
+    base_yaw_V = p[7]
+    c23 = ca.cos(q23)
+    s23 = ca.sin(q23)
+    r = ca.sqrt((-c23*l_V_distal - c23*l_V_middle)*(-c23*l_V_distal - c23*l_V_middle) + (l_V_distal*s23 + l_V_middle*s23)*(l_V_distal*s23 + l_V_middle*s23))
+    w = c23*l_V_proximal/r
+    phi = ca.atan2(l_V_distal*s23 + l_V_middle*s23, -c23*l_V_distal - c23*l_V_middle)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("small_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_small_solved_4():
+    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
     Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q21 = u[0]
-    q25 = u[1]
+    q23 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q20 = qf[0]
+    q22 = qf[1]
+    q25 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_V_metacarpal = p[0]
+    l_V_proximal = p[1]
+    l_V_middle = p[2]
+    l_V_distal = p[3]
+    base_x_V = p[4]
+    base_y_V = p[5]
+    base_z_V = p[6]
+    base_yaw_V = p[7]
+    c23 = ca.cos(q23)
+    s23 = ca.sin(q23)
+    r = ca.sqrt((c23*l_V_distal + c23*l_V_middle)*(c23*l_V_distal + c23*l_V_middle) + (l_V_distal*s23 + l_V_middle*s23)*(l_V_distal*s23 + l_V_middle*s23))
+    w = -l_V_proximal*s23/r
+    phi = ca.atan2(c23*l_V_distal + c23*l_V_middle, l_V_distal*s23 + l_V_middle*s23)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("small_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_small_solved_5():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles small_mcp_flex, small_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_mcp_abd (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q23 = u[0]
+    q24 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q20 = qf[0]
+    q21 = qf[1]
+    q22 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_V_metacarpal = p[0]
+    l_V_proximal = p[1]
+    l_V_middle = p[2]
+    l_V_distal = p[3]
+    base_x_V = p[4]
+    base_y_V = p[5]
+    base_z_V = p[6]
+    base_yaw_V = p[7]
+    c23 = ca.cos(q23)
+    c24 = ca.cos(q24)
+    s23 = ca.sin(q23)
+    s24 = ca.sin(q24)
+    r = ca.sqrt((-c23*c24*l_V_distal + l_V_distal*s23*s24)*(-c23*c24*l_V_distal + l_V_distal*s23*s24) + (-c23*l_V_distal*s24 - c24*l_V_distal*s23)*(-c23*l_V_distal*s24 - c24*l_V_distal*s23))
+    w = (c23*l_V_middle*s24 + c24*l_V_middle*s23 + l_V_proximal*s23)/r
+    phi = ca.atan2(-c23*c24*l_V_distal + l_V_distal*s23*s24, -c23*l_V_distal*s24 - c24*l_V_distal*s23)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("small_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_small_solved_6():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_mcp_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q21 = u[0]
+    q24 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
     q22 = qf[1]
@@ -2137,30 +2309,67 @@ def build_small_solved_3():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
+    c24 = ca.cos(q24)
     c23 = ca.cos(q23)
-    s25 = ca.sin(q25)
+    s24 = ca.sin(q24)
     s23 = ca.sin(q23)
-    r = ca.sqrt((-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)*(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25) + (-c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23)*(-c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23))
-    w = c23*l_V_proximal*s25/r
-    phi = ca.atan2(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25, -c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23)
+    r = ca.sqrt((-c23*c24*l_V_distal + l_V_distal*s23*s24)*(-c23*c24*l_V_distal + l_V_distal*s23*s24) + (c23*l_V_distal*s24 + c24*l_V_distal*s23)*(c23*l_V_distal*s24 + c24*l_V_distal*s23))
+    w = (c23*c24*l_V_middle + c23*l_V_proximal - l_V_middle*s23*s24)/r
+    phi = ca.atan2(c23*l_V_distal*s24 + c24*l_V_distal*s23, -c23*c24*l_V_distal + l_V_distal*s23*s24)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_3", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_6", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_4():
-    """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_small_solved_7():
+    """small_mcp_abd on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_pip_flex (rad)
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_flex, small_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_mcp_abd (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q21 = u[0]
-    q25 = u[1]
+    q24 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q20 = qf[0]
+    q23 = qf[1]
+    q25 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_V_metacarpal = p[0]
+    l_V_proximal = p[1]
+    l_V_middle = p[2]
+    l_V_distal = p[3]
+    base_x_V = p[4]
+    base_y_V = p[5]
+    base_z_V = p[6]
+    base_yaw_V = p[7]
+    c24 = ca.cos(q24)
+    c23 = ca.cos(q23)
+    s24 = ca.sin(q24)
+    s23 = ca.sin(q23)
+    r = ca.fabs(c23*c24*l_V_distal*l_V_proximal*s24 + c23*c24*l_V_middle*l_V_proximal*s24 + c23*l_V_proximal*l_V_proximal*s24 + c24*c24*l_V_distal*l_V_proximal*s23 + c24*c24*l_V_middle*l_V_proximal*s23 - l_V_distal*l_V_proximal*s23 - l_V_middle*l_V_proximal*s23)
+    w = (-2*c23*c23*c24*l_V_distal*l_V_metacarpal*s24 - 2*c23*c23*c24*l_V_metacarpal*l_V_middle*s24 - c23*c23*l_V_metacarpal*l_V_proximal*s24 - 2*c23*c24*c24*l_V_distal*l_V_metacarpal*s23 - 2*c23*c24*c24*l_V_metacarpal*l_V_middle*s23 - c23*c24*l_V_metacarpal*l_V_proximal*s23 + c23*l_V_distal*l_V_metacarpal*s23 + c23*l_V_metacarpal*l_V_middle*s23 + c24*l_V_distal*l_V_metacarpal*s24 + c24*l_V_metacarpal*l_V_middle*s24)/r
+    phi = ca.atan2(0, c23*c24*l_V_distal*l_V_proximal*s24 + c23*c24*l_V_middle*l_V_proximal*s24 + c23*l_V_proximal*l_V_proximal*s24 + c24*c24*l_V_distal*l_V_proximal*s23 + c24*c24*l_V_middle*l_V_proximal*s23 - l_V_distal*l_V_proximal*s23 - l_V_middle*l_V_proximal*s23)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("small_solved_7", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_small_solved_8():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_mcp_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_pip_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q21 = u[0]
+    q23 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
     q22 = qf[1]
@@ -2174,18 +2383,18 @@ def build_small_solved_4():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((c25*c25*l_V_distal - l_V_distal)*(c25*c25*l_V_distal - l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)*(c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25))
-    w = 0
-    phi = ca.atan2(c25*c25*l_V_distal - l_V_distal, c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)
+    c23 = ca.cos(q23)
+    s23 = ca.sin(q23)
+    r = ca.sqrt(c23*c23*l_V_distal*l_V_distal + l_V_distal*l_V_distal*s23*s23)
+    w = (c23*l_V_middle + c23*l_V_proximal)/r
+    phi = ca.atan2(l_V_distal*s23, -c23*l_V_distal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_4", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_8", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_5():
+def build_small_solved_9():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
@@ -2219,10 +2428,10 @@ def build_small_solved_5():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_5", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_9", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_6():
+def build_small_solved_10():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_pip_flex (rad)
@@ -2256,24 +2465,24 @@ def build_small_solved_6():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_6", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_10", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_7():
-    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_small_solved_11():
+    """small_cmc_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_mcp_abd, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_mcp_flex (rad)
+    Input ``u`` (2): the two free joint angles small_cmc_abd, small_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_mcp_abd, small_mcp_flex, small_dip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_cmc_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
-    q22 = u[0]
-    q25 = u[1]
+    q20 = u[0]
+    q24 = u[1]
     qf = ca.SX.sym("qf", 3)
-    q20 = qf[0]
-    q21 = qf[1]
-    q23 = qf[2]
+    q22 = qf[0]
+    q23 = qf[1]
+    q25 = qf[2]
     p = ca.SX.sym("p", 8)
     l_V_metacarpal = p[0]
     l_V_proximal = p[1]
@@ -2283,65 +2492,68 @@ def build_small_solved_7():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((c25*c25*l_V_distal - l_V_distal)*(c25*c25*l_V_distal - l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25)*(c25*l_V_distal*s25 + l_V_middle*s25))
-    w = -l_V_proximal*s25/r
-    phi = ca.atan2(c25*c25*l_V_distal - l_V_distal, c25*l_V_distal*s25 + l_V_middle*s25)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_7", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_small_solved_8():
-    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles small_mcp_abd, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_mcp_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q22 = u[0]
-    q25 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q20 = qf[0]
-    q21 = qf[1]
-    q23 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_V_metacarpal = p[0]
-    l_V_proximal = p[1]
-    l_V_middle = p[2]
-    l_V_distal = p[3]
-    base_x_V = p[4]
-    base_y_V = p[5]
-    base_z_V = p[6]
-    base_yaw_V = p[7]
-    c25 = ca.cos(q25)
+    c24 = ca.cos(q24)
+    c22 = ca.cos(q22)
     c23 = ca.cos(q23)
-    s25 = ca.sin(q25)
+    s24 = ca.sin(q24)
     s23 = ca.sin(q23)
-    r = ca.sqrt((-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)*(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25) + (-c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23)*(-c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23))
-    w = c23*l_V_proximal*s25/r
-    phi = ca.atan2(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25, -c23*c25*l_V_distal*s25 - c23*l_V_middle*s25 - c25*c25*l_V_distal*s23 + l_V_distal*s23)
+    r = ca.sqrt((-2*c22*c23*c23*c24*c24*l_V_distal*l_V_metacarpal - 2*c22*c23*c23*c24*c24*l_V_metacarpal*l_V_middle - c22*c23*c23*c24*l_V_metacarpal*l_V_proximal + c22*c23*c23*l_V_distal*l_V_metacarpal + c22*c23*c23*l_V_metacarpal*l_V_middle + 2*c22*c23*c24*l_V_distal*l_V_metacarpal*s23*s24 + 2*c22*c23*c24*l_V_metacarpal*l_V_middle*s23*s24 + c22*c23*l_V_metacarpal*l_V_proximal*s23*s24 + c22*c24*c24*l_V_distal*l_V_metacarpal + c22*c24*c24*l_V_metacarpal*l_V_middle + c22*c24*l_V_metacarpal*l_V_proximal - c23*c24*c24*l_V_distal*l_V_proximal - c23*c24*c24*l_V_middle*l_V_proximal + c23*l_V_distal*l_V_proximal + c23*l_V_middle*l_V_proximal + c24*l_V_distal*l_V_proximal*s23*s24 + c24*l_V_middle*l_V_proximal*s23*s24 + l_V_proximal*l_V_proximal*s23*s24)*(-2*c22*c23*c23*c24*c24*l_V_distal*l_V_metacarpal - 2*c22*c23*c23*c24*c24*l_V_metacarpal*l_V_middle - c22*c23*c23*c24*l_V_metacarpal*l_V_proximal + c22*c23*c23*l_V_distal*l_V_metacarpal + c22*c23*c23*l_V_metacarpal*l_V_middle + 2*c22*c23*c24*l_V_distal*l_V_metacarpal*s23*s24 + 2*c22*c23*c24*l_V_metacarpal*l_V_middle*s23*s24 + c22*c23*l_V_metacarpal*l_V_proximal*s23*s24 + c22*c24*c24*l_V_distal*l_V_metacarpal + c22*c24*c24*l_V_metacarpal*l_V_middle + c22*c24*l_V_metacarpal*l_V_proximal - c23*c24*c24*l_V_distal*l_V_proximal - c23*c24*c24*l_V_middle*l_V_proximal + c23*l_V_distal*l_V_proximal + c23*l_V_middle*l_V_proximal + c24*l_V_distal*l_V_proximal*s23*s24 + c24*l_V_middle*l_V_proximal*s23*s24 + l_V_proximal*l_V_proximal*s23*s24) + (-2*c22*c22*c23*c23*c24*l_V_distal*l_V_metacarpal*s24 - 2*c22*c22*c23*c23*c24*l_V_metacarpal*l_V_middle*s24 - c22*c22*c23*c23*l_V_metacarpal*l_V_proximal*s24 - 2*c22*c22*c23*c24*c24*l_V_distal*l_V_metacarpal*s23 - 2*c22*c22*c23*c24*c24*l_V_metacarpal*l_V_middle*s23 - c22*c22*c23*c24*l_V_metacarpal*l_V_proximal*s23 + c22*c22*c23*l_V_distal*l_V_metacarpal*s23 + c22*c22*c23*l_V_metacarpal*l_V_middle*s23 + c22*c22*c24*l_V_distal*l_V_metacarpal*s24 + c22*c22*c24*l_V_metacarpal*l_V_middle*s24 - c22*c23*c24*l_V_distal*l_V_proximal*s24 - c22*c23*c24*l_V_middle*l_V_proximal*s24 - c22*c23*l_V_metacarpal*l_V_metacarpal*s24 - c22*c23*l_V_proximal*l_V_proximal*s24 - c22*c24*c24*l_V_distal*l_V_proximal*s23 - c22*c24*c24*l_V_middle*l_V_proximal*s23 - c22*c24*l_V_metacarpal*l_V_metacarpal*s23 + c22*l_V_distal*l_V_proximal*s23 + c22*l_V_middle*l_V_proximal*s23 - l_V_metacarpal*l_V_proximal*s24)*(-2*c22*c22*c23*c23*c24*l_V_distal*l_V_metacarpal*s24 - 2*c22*c22*c23*c23*c24*l_V_metacarpal*l_V_middle*s24 - c22*c22*c23*c23*l_V_metacarpal*l_V_proximal*s24 - 2*c22*c22*c23*c24*c24*l_V_distal*l_V_metacarpal*s23 - 2*c22*c22*c23*c24*c24*l_V_metacarpal*l_V_middle*s23 - c22*c22*c23*c24*l_V_metacarpal*l_V_proximal*s23 + c22*c22*c23*l_V_distal*l_V_metacarpal*s23 + c22*c22*c23*l_V_metacarpal*l_V_middle*s23 + c22*c22*c24*l_V_distal*l_V_metacarpal*s24 + c22*c22*c24*l_V_metacarpal*l_V_middle*s24 - c22*c23*c24*l_V_distal*l_V_proximal*s24 - c22*c23*c24*l_V_middle*l_V_proximal*s24 - c22*c23*l_V_metacarpal*l_V_metacarpal*s24 - c22*c23*l_V_proximal*l_V_proximal*s24 - c22*c24*c24*l_V_distal*l_V_proximal*s23 - c22*c24*c24*l_V_middle*l_V_proximal*s23 - c22*c24*l_V_metacarpal*l_V_metacarpal*s23 + c22*l_V_distal*l_V_proximal*s23 + c22*l_V_middle*l_V_proximal*s23 - l_V_metacarpal*l_V_proximal*s24))
+    w = 0
+    phi = ca.atan2(-2*c22*c23*c23*c24*c24*l_V_distal*l_V_metacarpal - 2*c22*c23*c23*c24*c24*l_V_metacarpal*l_V_middle - c22*c23*c23*c24*l_V_metacarpal*l_V_proximal + c22*c23*c23*l_V_distal*l_V_metacarpal + c22*c23*c23*l_V_metacarpal*l_V_middle + 2*c22*c23*c24*l_V_distal*l_V_metacarpal*s23*s24 + 2*c22*c23*c24*l_V_metacarpal*l_V_middle*s23*s24 + c22*c23*l_V_metacarpal*l_V_proximal*s23*s24 + c22*c24*c24*l_V_distal*l_V_metacarpal + c22*c24*c24*l_V_metacarpal*l_V_middle + c22*c24*l_V_metacarpal*l_V_proximal - c23*c24*c24*l_V_distal*l_V_proximal - c23*c24*c24*l_V_middle*l_V_proximal + c23*l_V_distal*l_V_proximal + c23*l_V_middle*l_V_proximal + c24*l_V_distal*l_V_proximal*s23*s24 + c24*l_V_middle*l_V_proximal*s23*s24 + l_V_proximal*l_V_proximal*s23*s24, -2*c22*c22*c23*c23*c24*l_V_distal*l_V_metacarpal*s24 - 2*c22*c22*c23*c23*c24*l_V_metacarpal*l_V_middle*s24 - c22*c22*c23*c23*l_V_metacarpal*l_V_proximal*s24 - 2*c22*c22*c23*c24*c24*l_V_distal*l_V_metacarpal*s23 - 2*c22*c22*c23*c24*c24*l_V_metacarpal*l_V_middle*s23 - c22*c22*c23*c24*l_V_metacarpal*l_V_proximal*s23 + c22*c22*c23*l_V_distal*l_V_metacarpal*s23 + c22*c22*c23*l_V_metacarpal*l_V_middle*s23 + c22*c22*c24*l_V_distal*l_V_metacarpal*s24 + c22*c22*c24*l_V_metacarpal*l_V_middle*s24 - c22*c23*c24*l_V_distal*l_V_proximal*s24 - c22*c23*c24*l_V_middle*l_V_proximal*s24 - c22*c23*l_V_metacarpal*l_V_metacarpal*s24 - c22*c23*l_V_proximal*l_V_proximal*s24 - c22*c24*c24*l_V_distal*l_V_proximal*s23 - c22*c24*c24*l_V_middle*l_V_proximal*s23 - c22*c24*l_V_metacarpal*l_V_metacarpal*s23 + c22*l_V_distal*l_V_proximal*s23 + c22*l_V_middle*l_V_proximal*s23 - l_V_metacarpal*l_V_proximal*s24)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_8", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_11", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_9():
-    """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_small_solved_12():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_mcp_abd, small_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles small_mcp_abd, small_pip_flex (rad)
+    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_mcp_flex (rad)
+    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
+    """
+    u = ca.SX.sym("u", 2)
+    q22 = u[0]
+    q24 = u[1]
+    qf = ca.SX.sym("qf", 3)
+    q20 = qf[0]
+    q21 = qf[1]
+    q23 = qf[2]
+    p = ca.SX.sym("p", 8)
+    l_V_metacarpal = p[0]
+    l_V_proximal = p[1]
+    l_V_middle = p[2]
+    l_V_distal = p[3]
+    base_x_V = p[4]
+    base_y_V = p[5]
+    base_z_V = p[6]
+    base_yaw_V = p[7]
+    c24 = ca.cos(q24)
+    c23 = ca.cos(q23)
+    s24 = ca.sin(q24)
+    s23 = ca.sin(q23)
+    r = ca.sqrt((-c23*c24*l_V_distal + l_V_distal*s23*s24)*(-c23*c24*l_V_distal + l_V_distal*s23*s24) + (c23*l_V_distal*s24 + c24*l_V_distal*s23)*(c23*l_V_distal*s24 + c24*l_V_distal*s23))
+    w = (c23*c24*l_V_middle + c23*l_V_proximal - l_V_middle*s23*s24)/r
+    phi = ca.atan2(c23*l_V_distal*s24 + c24*l_V_distal*s23, -c23*c24*l_V_distal + l_V_distal*s23*s24)
+    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
+    # 0 common subexpressions, 2 operations
+    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
+    return ca.Function("small_solved_12", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+
+
+def build_small_solved_13():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+
+    Input ``u`` (2): the two free joint angles small_mcp_abd, small_mcp_flex (rad)
     Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_cmc_flex, small_pip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q22 = u[0]
-    q25 = u[1]
+    q23 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
     q21 = qf[1]
@@ -2355,18 +2567,18 @@ def build_small_solved_9():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((c25*c25*l_V_distal - l_V_distal)*(c25*c25*l_V_distal - l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)*(c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25))
-    w = 0
-    phi = ca.atan2(c25*c25*l_V_distal - l_V_distal, c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)
+    c23 = ca.cos(q23)
+    s23 = ca.sin(q23)
+    r = ca.sqrt(c23*c23*l_V_distal*l_V_distal + l_V_distal*l_V_distal*s23*s23)
+    w = (c23*l_V_middle + c23*l_V_proximal)/r
+    phi = ca.atan2(l_V_distal*s23, -c23*l_V_distal)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_9", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_13", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_10():
+def build_small_solved_14():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_mcp_abd, small_dip_flex (rad)
@@ -2400,10 +2612,10 @@ def build_small_solved_10():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_10", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_14", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_11():
+def build_small_solved_15():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_mcp_abd, small_pip_flex (rad)
@@ -2437,20 +2649,20 @@ def build_small_solved_11():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_11", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_15", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_12():
-    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_small_solved_16():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_pip_flex (rad)
     Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_mcp_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q21 = u[0]
-    q25 = u[1]
+    q24 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
     q22 = qf[1]
@@ -2464,65 +2676,28 @@ def build_small_solved_12():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((-c25*c25*l_V_distal + l_V_distal)*(-c25*c25*l_V_distal + l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25)*(c25*l_V_distal*s25 + l_V_middle*s25))
-    w = 0
-    phi = ca.atan2(c25*l_V_distal*s25 + l_V_middle*s25, -c25*c25*l_V_distal + l_V_distal)
+    c24 = ca.cos(q24)
+    s24 = ca.sin(q24)
+    r = ca.sqrt(c24*c24*l_V_distal*l_V_distal + l_V_distal*l_V_distal*s24*s24)
+    w = -l_V_middle*s24/r
+    phi = ca.atan2(c24*l_V_distal, l_V_distal*s24)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_12", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_16", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_13():
-    """small_pip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
+def build_small_solved_17():
+    """small_dip_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
-    Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_mcp_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_pip_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q21 = u[0]
-    q25 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q20 = qf[0]
-    q22 = qf[1]
-    q23 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_V_metacarpal = p[0]
-    l_V_proximal = p[1]
-    l_V_middle = p[2]
-    l_V_distal = p[3]
-    base_x_V = p[4]
-    base_y_V = p[5]
-    base_z_V = p[6]
-    base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    c23 = ca.cos(q23)
-    s25 = ca.sin(q25)
-    s23 = ca.sin(q23)
-    r = ca.sqrt((-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)*(-c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25) + (c23*c25*l_V_distal*s25 + c23*l_V_middle*s25 + c25*c25*l_V_distal*s23 - l_V_distal*s23)*(c23*c25*l_V_distal*s25 + c23*l_V_middle*s25 + c25*c25*l_V_distal*s23 - l_V_distal*s23))
-    w = -l_V_proximal*s23*s25/r
-    phi = ca.atan2(c23*c25*l_V_distal*s25 + c23*l_V_middle*s25 + c25*c25*l_V_distal*s23 - l_V_distal*s23, -c23*c25*c25*l_V_distal + c23*l_V_distal + c25*l_V_distal*s23*s25 + l_V_middle*s23*s25)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_13", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_small_solved_14():
-    """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
+    Input ``u`` (2): the two free joint angles small_cmc_flex, small_mcp_flex (rad)
     Input ``qf`` (3): the fixed joint angles small_cmc_abd, small_mcp_abd, small_pip_flex (rad)
     Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_mcp_flex (rad, not wrapped)
+    Output ``q_solved`` (2×1): the two roots for small_dip_flex (rad, not wrapped)
     """
     u = ca.SX.sym("u", 2)
     q21 = u[0]
-    q25 = u[1]
+    q23 = u[1]
     qf = ca.SX.sym("qf", 3)
     q20 = qf[0]
     q22 = qf[1]
@@ -2536,18 +2711,18 @@ def build_small_solved_14():
     base_y_V = p[5]
     base_z_V = p[6]
     base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((-c25*c25*l_V_distal + l_V_distal)*(-c25*c25*l_V_distal + l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)*(c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25))
-    w = 0
-    phi = ca.atan2(c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25, -c25*c25*l_V_distal + l_V_distal)
+    c23 = ca.cos(q23)
+    s23 = ca.sin(q23)
+    r = ca.sqrt(c23*c23*l_V_distal*l_V_distal + l_V_distal*l_V_distal*s23*s23)
+    w = (-l_V_middle*s23 - l_V_proximal*s23)/r
+    phi = ca.atan2(c23*l_V_distal, l_V_distal*s23)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_14", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_17", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_15():
+def build_small_solved_18():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
@@ -2581,10 +2756,10 @@ def build_small_solved_15():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_15", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_18", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_16():
+def build_small_solved_19():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_pip_flex (rad)
@@ -2618,10 +2793,10 @@ def build_small_solved_16():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_16", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_19", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_17():
+def build_small_solved_20():
     """small_mcp_abd on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
@@ -2655,10 +2830,10 @@ def build_small_solved_17():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_17", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_20", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_18():
+def build_small_solved_21():
     """small_mcp_abd on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
@@ -2692,10 +2867,10 @@ def build_small_solved_18():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_18", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_21", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_19():
+def build_small_solved_22():
     """small_mcp_abd on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_dip_flex (rad)
@@ -2731,10 +2906,10 @@ def build_small_solved_19():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_19", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_22", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_20():
+def build_small_solved_23():
     """small_mcp_abd on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_flex, small_pip_flex (rad)
@@ -2770,46 +2945,10 @@ def build_small_solved_20():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_20", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_23", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_21():
-    """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles small_cmc_abd, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_flex, small_mcp_abd, small_pip_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_mcp_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q20 = u[0]
-    q25 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q21 = qf[0]
-    q22 = qf[1]
-    q24 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_V_metacarpal = p[0]
-    l_V_proximal = p[1]
-    l_V_middle = p[2]
-    l_V_distal = p[3]
-    base_x_V = p[4]
-    base_y_V = p[5]
-    base_z_V = p[6]
-    base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    c22 = ca.cos(q22)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((c25*c25*l_V_distal - l_V_distal)*(c25*c25*l_V_distal - l_V_distal) + (c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)*(c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25))
-    w = -c22*l_V_metacarpal*s25/r
-    phi = ca.atan2(c25*c25*l_V_distal - l_V_distal, c25*l_V_distal*s25 + l_V_middle*s25 + l_V_proximal*s25)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_21", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_small_solved_22():
+def build_small_solved_24():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_abd, small_dip_flex (rad)
@@ -2844,10 +2983,10 @@ def build_small_solved_22():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_22", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_24", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_23():
+def build_small_solved_25():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_abd, small_pip_flex (rad)
@@ -2882,48 +3021,10 @@ def build_small_solved_23():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_23", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_25", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_24():
-    """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles small_cmc_abd, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_cmc_flex, small_mcp_abd, small_pip_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_mcp_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q20 = u[0]
-    q25 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q21 = qf[0]
-    q22 = qf[1]
-    q24 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_V_metacarpal = p[0]
-    l_V_proximal = p[1]
-    l_V_middle = p[2]
-    l_V_distal = p[3]
-    base_x_V = p[4]
-    base_y_V = p[5]
-    base_z_V = p[6]
-    base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    c21 = ca.cos(q21)
-    c22 = ca.cos(q22)
-    s25 = ca.sin(q25)
-    s21 = ca.sin(q21)
-    r = ca.sqrt((-c21*c25*c25*l_V_distal + c21*l_V_distal + c22*c25*l_V_distal*s21*s25 + c22*l_V_middle*s21*s25 + c22*l_V_proximal*s21*s25)*(-c21*c25*c25*l_V_distal + c21*l_V_distal + c22*c25*l_V_distal*s21*s25 + c22*l_V_middle*s21*s25 + c22*l_V_proximal*s21*s25) + (-c21*c25*l_V_distal*s25 - c21*l_V_middle*s25 - c21*l_V_proximal*s25 - c22*c25*c25*l_V_distal*s21 + c22*l_V_distal*s21)*(-c21*c25*l_V_distal*s25 - c21*l_V_middle*s25 - c21*l_V_proximal*s25 - c22*c25*c25*l_V_distal*s21 + c22*l_V_distal*s21))
-    w = c21*c22*l_V_metacarpal*s25/r
-    phi = ca.atan2(-c21*c25*c25*l_V_distal + c21*l_V_distal + c22*c25*l_V_distal*s21*s25 + c22*l_V_middle*s21*s25 + c22*l_V_proximal*s21*s25, -c21*c25*l_V_distal*s25 - c21*l_V_middle*s25 - c21*l_V_proximal*s25 - c22*c25*c25*l_V_distal*s21 + c22*l_V_distal*s21)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_24", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_small_solved_25():
+def build_small_solved_26():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_abd, small_dip_flex (rad)
@@ -2960,10 +3061,10 @@ def build_small_solved_25():
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_25", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
+    return ca.Function("small_solved_26", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-def build_small_solved_26():
+def build_small_solved_27():
     """small_mcp_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
 
     Input ``u`` (2): the two free joint angles small_cmc_abd, small_pip_flex (rad)
@@ -2997,42 +3098,6 @@ def build_small_solved_26():
     r = ca.sqrt((-2*c21*c24*c24*c25*c25*l_V_distal*l_V_distal - 2*c21*c24*c24*c25*l_V_distal*l_V_middle + c21*c24*c24*l_V_distal*l_V_distal - c21*c24*c24*l_V_middle*l_V_middle + 2*c21*c24*c25*l_V_distal*l_V_distal*s24*s25 + 2*c21*c24*l_V_distal*l_V_middle*s24*s25 + c21*c25*c25*l_V_distal*l_V_distal + 2*c21*c25*l_V_distal*l_V_middle + c21*l_V_middle*l_V_middle + 2*c22*c24*c24*c25*l_V_distal*l_V_distal*s21*s25 + 2*c22*c24*c24*l_V_distal*l_V_middle*s21*s25 + 2*c22*c24*c25*c25*l_V_distal*l_V_distal*s21*s24 + 2*c22*c24*c25*l_V_distal*l_V_middle*s21*s24 - c22*c24*l_V_distal*l_V_distal*s21*s24 + c22*c24*l_V_distal*l_V_proximal*s21*s25 + c22*c24*l_V_middle*l_V_middle*s21*s24 - c22*c25*l_V_distal*l_V_distal*s21*s25 + c22*c25*l_V_distal*l_V_proximal*s21*s24 - c22*l_V_distal*l_V_middle*s21*s25 + c22*l_V_middle*l_V_proximal*s21*s24)*(-2*c21*c24*c24*c25*c25*l_V_distal*l_V_distal - 2*c21*c24*c24*c25*l_V_distal*l_V_middle + c21*c24*c24*l_V_distal*l_V_distal - c21*c24*c24*l_V_middle*l_V_middle + 2*c21*c24*c25*l_V_distal*l_V_distal*s24*s25 + 2*c21*c24*l_V_distal*l_V_middle*s24*s25 + c21*c25*c25*l_V_distal*l_V_distal + 2*c21*c25*l_V_distal*l_V_middle + c21*l_V_middle*l_V_middle + 2*c22*c24*c24*c25*l_V_distal*l_V_distal*s21*s25 + 2*c22*c24*c24*l_V_distal*l_V_middle*s21*s25 + 2*c22*c24*c25*c25*l_V_distal*l_V_distal*s21*s24 + 2*c22*c24*c25*l_V_distal*l_V_middle*s21*s24 - c22*c24*l_V_distal*l_V_distal*s21*s24 + c22*c24*l_V_distal*l_V_proximal*s21*s25 + c22*c24*l_V_middle*l_V_middle*s21*s24 - c22*c25*l_V_distal*l_V_distal*s21*s25 + c22*c25*l_V_distal*l_V_proximal*s21*s24 - c22*l_V_distal*l_V_middle*s21*s25 + c22*l_V_middle*l_V_proximal*s21*s24) + (-2*c21*c24*c24*c25*l_V_distal*l_V_distal*s25 - 2*c21*c24*c24*l_V_distal*l_V_middle*s25 - 2*c21*c24*c25*c25*l_V_distal*l_V_distal*s24 - 2*c21*c24*c25*l_V_distal*l_V_middle*s24 + c21*c24*l_V_distal*l_V_distal*s24 - c21*c24*l_V_distal*l_V_proximal*s25 - c21*c24*l_V_middle*l_V_middle*s24 + c21*c25*l_V_distal*l_V_distal*s25 - c21*c25*l_V_distal*l_V_proximal*s24 + c21*l_V_distal*l_V_middle*s25 - c21*l_V_middle*l_V_proximal*s24 - 2*c22*c24*c24*c25*c25*l_V_distal*l_V_distal*s21 - 2*c22*c24*c24*c25*l_V_distal*l_V_middle*s21 + c22*c24*c24*l_V_distal*l_V_distal*s21 - c22*c24*c24*l_V_middle*l_V_middle*s21 + 2*c22*c24*c25*l_V_distal*l_V_distal*s21*s24*s25 + 2*c22*c24*l_V_distal*l_V_middle*s21*s24*s25 + c22*c25*c25*l_V_distal*l_V_distal*s21 + 2*c22*c25*l_V_distal*l_V_middle*s21 + c22*l_V_middle*l_V_middle*s21)*(-2*c21*c24*c24*c25*l_V_distal*l_V_distal*s25 - 2*c21*c24*c24*l_V_distal*l_V_middle*s25 - 2*c21*c24*c25*c25*l_V_distal*l_V_distal*s24 - 2*c21*c24*c25*l_V_distal*l_V_middle*s24 + c21*c24*l_V_distal*l_V_distal*s24 - c21*c24*l_V_distal*l_V_proximal*s25 - c21*c24*l_V_middle*l_V_middle*s24 + c21*c25*l_V_distal*l_V_distal*s25 - c21*c25*l_V_distal*l_V_proximal*s24 + c21*l_V_distal*l_V_middle*s25 - c21*l_V_middle*l_V_proximal*s24 - 2*c22*c24*c24*c25*c25*l_V_distal*l_V_distal*s21 - 2*c22*c24*c24*c25*l_V_distal*l_V_middle*s21 + c22*c24*c24*l_V_distal*l_V_distal*s21 - c22*c24*c24*l_V_middle*l_V_middle*s21 + 2*c22*c24*c25*l_V_distal*l_V_distal*s21*s24*s25 + 2*c22*c24*l_V_distal*l_V_middle*s21*s24*s25 + c22*c25*c25*l_V_distal*l_V_distal*s21 + 2*c22*c25*l_V_distal*l_V_middle*s21 + c22*l_V_middle*l_V_middle*s21))
     w = (c21*c22*c24*l_V_distal*l_V_metacarpal*s25 + c21*c22*c25*l_V_distal*l_V_metacarpal*s24 + c21*c22*l_V_metacarpal*l_V_middle*s24)/r
     phi = ca.atan2(-2*c21*c24*c24*c25*c25*l_V_distal*l_V_distal - 2*c21*c24*c24*c25*l_V_distal*l_V_middle + c21*c24*c24*l_V_distal*l_V_distal - c21*c24*c24*l_V_middle*l_V_middle + 2*c21*c24*c25*l_V_distal*l_V_distal*s24*s25 + 2*c21*c24*l_V_distal*l_V_middle*s24*s25 + c21*c25*c25*l_V_distal*l_V_distal + 2*c21*c25*l_V_distal*l_V_middle + c21*l_V_middle*l_V_middle + 2*c22*c24*c24*c25*l_V_distal*l_V_distal*s21*s25 + 2*c22*c24*c24*l_V_distal*l_V_middle*s21*s25 + 2*c22*c24*c25*c25*l_V_distal*l_V_distal*s21*s24 + 2*c22*c24*c25*l_V_distal*l_V_middle*s21*s24 - c22*c24*l_V_distal*l_V_distal*s21*s24 + c22*c24*l_V_distal*l_V_proximal*s21*s25 + c22*c24*l_V_middle*l_V_middle*s21*s24 - c22*c25*l_V_distal*l_V_distal*s21*s25 + c22*c25*l_V_distal*l_V_proximal*s21*s24 - c22*l_V_distal*l_V_middle*s21*s25 + c22*l_V_middle*l_V_proximal*s21*s24, -2*c21*c24*c24*c25*l_V_distal*l_V_distal*s25 - 2*c21*c24*c24*l_V_distal*l_V_middle*s25 - 2*c21*c24*c25*c25*l_V_distal*l_V_distal*s24 - 2*c21*c24*c25*l_V_distal*l_V_middle*s24 + c21*c24*l_V_distal*l_V_distal*s24 - c21*c24*l_V_distal*l_V_proximal*s25 - c21*c24*l_V_middle*l_V_middle*s24 + c21*c25*l_V_distal*l_V_distal*s25 - c21*c25*l_V_distal*l_V_proximal*s24 + c21*l_V_distal*l_V_middle*s25 - c21*l_V_middle*l_V_proximal*s24 - 2*c22*c24*c24*c25*c25*l_V_distal*l_V_distal*s21 - 2*c22*c24*c24*c25*l_V_distal*l_V_middle*s21 + c22*c24*c24*l_V_distal*l_V_distal*s21 - c22*c24*c24*l_V_middle*l_V_middle*s21 + 2*c22*c24*c25*l_V_distal*l_V_distal*s21*s24*s25 + 2*c22*c24*l_V_distal*l_V_middle*s21*s24*s25 + c22*c25*c25*l_V_distal*l_V_distal*s21 + 2*c22*c25*l_V_distal*l_V_middle*s21 + c22*l_V_middle*l_V_middle*s21)
-    acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
-    # 0 common subexpressions, 2 operations
-    q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
-    return ca.Function("small_solved_26", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
-
-
-def build_small_solved_27():
-    """small_cmc_flex on a singular set of the small: both roots of A cos q + B sin q + C = 0 (NaN where there is none).
-
-    Input ``u`` (2): the two free joint angles small_cmc_abd, small_dip_flex (rad)
-    Input ``qf`` (3): the fixed joint angles small_mcp_abd, small_mcp_flex, small_pip_flex (rad)
-    Input ``p`` (8): model parameters metacarpal_length, proximal_length, middle_length, distal_length, base_x, base_y, base_z, base_yaw (mm, rad)
-    Output ``q_solved`` (2×1): the two roots for small_cmc_flex (rad, not wrapped)
-    """
-    u = ca.SX.sym("u", 2)
-    q20 = u[0]
-    q25 = u[1]
-    qf = ca.SX.sym("qf", 3)
-    q22 = qf[0]
-    q23 = qf[1]
-    q24 = qf[2]
-    p = ca.SX.sym("p", 8)
-    l_V_metacarpal = p[0]
-    l_V_proximal = p[1]
-    l_V_middle = p[2]
-    l_V_distal = p[3]
-    base_x_V = p[4]
-    base_y_V = p[5]
-    base_z_V = p[6]
-    base_yaw_V = p[7]
-    c25 = ca.cos(q25)
-    c22 = ca.cos(q22)
-    s25 = ca.sin(q25)
-    r = ca.sqrt((c25*c25*l_V_distal - l_V_distal)*(c25*c25*l_V_distal - l_V_distal) + (c22*c25*l_V_distal*s25 + c22*l_V_middle*s25 + c22*l_V_proximal*s25 + l_V_metacarpal*s25)*(c22*c25*l_V_distal*s25 + c22*l_V_middle*s25 + c22*l_V_proximal*s25 + l_V_metacarpal*s25))
-    w = 0
-    phi = ca.atan2(c25*c25*l_V_distal - l_V_distal, c22*c25*l_V_distal*s25 + c22*l_V_middle*s25 + c22*l_V_proximal*s25 + l_V_metacarpal*s25)
     acos_w = ca.atan2(ca.sqrt(1 - w*w), w)
     # 0 common subexpressions, 2 operations
     q_solved = ca.reshape(ca.vertcat(acos_w + phi, -acos_w + phi), 2, 1)
@@ -3348,4 +3413,4 @@ def build_small_solved_35():
     return ca.Function("small_solved_35", [u, qf, p], [q_solved], ['u', 'qf', 'p'], ['q_solved'])
 
 
-FUNCTIONS = ('thumb_solved_0', 'thumb_solved_1', 'thumb_solved_2', 'thumb_solved_3', 'thumb_solved_4', 'thumb_solved_5', 'thumb_solved_6', 'thumb_solved_7', 'index_solved_0', 'index_solved_1', 'index_solved_2', 'index_solved_3', 'index_solved_4', 'middle_solved_0', 'middle_solved_1', 'middle_solved_2', 'middle_solved_3', 'middle_solved_4', 'middle_solved_5', 'ring_solved_0', 'ring_solved_1', 'ring_solved_2', 'ring_solved_3', 'ring_solved_4', 'ring_solved_5', 'ring_solved_6', 'ring_solved_7', 'ring_solved_8', 'ring_solved_9', 'ring_solved_10', 'ring_solved_11', 'ring_solved_12', 'ring_solved_13', 'ring_solved_14', 'ring_solved_15', 'ring_solved_16', 'ring_solved_17', 'ring_solved_18', 'ring_solved_19', 'ring_solved_20', 'ring_solved_21', 'ring_solved_22', 'ring_solved_23', 'ring_solved_24', 'ring_solved_25', 'ring_solved_26', 'ring_solved_27', 'ring_solved_28', 'ring_solved_29', 'ring_solved_30', 'ring_solved_31', 'ring_solved_32', 'ring_solved_33', 'ring_solved_34', 'ring_solved_35', 'small_solved_0', 'small_solved_1', 'small_solved_2', 'small_solved_3', 'small_solved_4', 'small_solved_5', 'small_solved_6', 'small_solved_7', 'small_solved_8', 'small_solved_9', 'small_solved_10', 'small_solved_11', 'small_solved_12', 'small_solved_13', 'small_solved_14', 'small_solved_15', 'small_solved_16', 'small_solved_17', 'small_solved_18', 'small_solved_19', 'small_solved_20', 'small_solved_21', 'small_solved_22', 'small_solved_23', 'small_solved_24', 'small_solved_25', 'small_solved_26', 'small_solved_27', 'small_solved_28', 'small_solved_29', 'small_solved_30', 'small_solved_31', 'small_solved_32', 'small_solved_33', 'small_solved_34', 'small_solved_35')
+FUNCTIONS = ('thumb_solved_0', 'thumb_solved_1', 'thumb_solved_2', 'thumb_solved_3', 'thumb_solved_4', 'thumb_solved_5', 'thumb_solved_6', 'thumb_solved_7', 'thumb_solved_8', 'index_solved_0', 'index_solved_1', 'index_solved_2', 'index_solved_3', 'index_solved_4', 'index_solved_5', 'middle_solved_0', 'middle_solved_1', 'middle_solved_2', 'middle_solved_3', 'middle_solved_4', 'middle_solved_5', 'ring_solved_0', 'ring_solved_1', 'ring_solved_2', 'ring_solved_3', 'ring_solved_4', 'ring_solved_5', 'ring_solved_6', 'ring_solved_7', 'ring_solved_8', 'ring_solved_9', 'ring_solved_10', 'ring_solved_11', 'ring_solved_12', 'ring_solved_13', 'ring_solved_14', 'ring_solved_15', 'ring_solved_16', 'ring_solved_17', 'ring_solved_18', 'ring_solved_19', 'ring_solved_20', 'ring_solved_21', 'ring_solved_22', 'ring_solved_23', 'ring_solved_24', 'ring_solved_25', 'ring_solved_26', 'ring_solved_27', 'ring_solved_28', 'ring_solved_29', 'ring_solved_30', 'ring_solved_31', 'ring_solved_32', 'ring_solved_33', 'ring_solved_34', 'ring_solved_35', 'small_solved_0', 'small_solved_1', 'small_solved_2', 'small_solved_3', 'small_solved_4', 'small_solved_5', 'small_solved_6', 'small_solved_7', 'small_solved_8', 'small_solved_9', 'small_solved_10', 'small_solved_11', 'small_solved_12', 'small_solved_13', 'small_solved_14', 'small_solved_15', 'small_solved_16', 'small_solved_17', 'small_solved_18', 'small_solved_19', 'small_solved_20', 'small_solved_21', 'small_solved_22', 'small_solved_23', 'small_solved_24', 'small_solved_25', 'small_solved_26', 'small_solved_27', 'small_solved_28', 'small_solved_29', 'small_solved_30', 'small_solved_31', 'small_solved_32', 'small_solved_33', 'small_solved_34', 'small_solved_35')

@@ -327,10 +327,15 @@ class Workspace:
         if not ok.any():
             return side, N
         J = self._hand.jacobian(self.finger, np.nan_to_num(Q[ok]))  # (m, 3, n)
-        g = np.einsum("mx,mxk->mk", N[ok], J)  # normal speed of each joint
-        scale = np.abs(g).max(axis=1, keepdims=True) + 1e-12
-        tol = 1e-6 * scale
-        lims = s.limits
+        lims = self._at_limits(s)
+        # the exact normal: the left null direction of the unconstrained columns (rank 2),
+        # oriented like the finite-difference normal of the mesh
+        cols = [k for k, j in enumerate(self.joints) if j not in lims]
+        U = np.linalg.svd(J[:, :, cols])[0][:, :, 2]
+        U *= np.sign(np.einsum("mx,mx->m", U, N[ok]) + 1e-300)[:, None]
+        N[ok] = U
+        g = np.einsum("mx,mxk->mk", U, J)  # normal speed of each joint
+        tol = 1e-7 * np.abs(J).max(axis=(1, 2))[:, None]
         plus_open = np.zeros(len(g), dtype=bool)
         minus_open = np.zeros(len(g), dtype=bool)
         for k, j in enumerate(self.joints):
@@ -341,19 +346,35 @@ class Workspace:
             else:
                 plus_open |= np.abs(g[:, k]) > tol[:, 0]
                 minus_open |= np.abs(g[:, k]) > tol[:, 0]
-        val = np.where(~plus_open, 1.0, np.where(~minus_open, -1.0, 0.0))
+        # +1: only +N blocked; -1: only -N blocked; 2: both blocked to first order
+        val = np.where(~plus_open & ~minus_open, 2.0,
+                       np.where(~plus_open, 1.0, np.where(~minus_open, -1.0, 0.0)))
         side[ok] = val
         return side, N
 
-    def boundary(self, n: int = 64, step: float = 1.0) -> tuple[BoundaryPatch, ...]:
+    def _at_limits(self, s: SingularSet) -> dict:
+        """{joint: "lower"/"upper"} for every fixed joint whose value is on a limit."""
+        out = {}
+        for j, v in s.fixed.items():
+            lo, hi = self._lims[self.joints.index(j)]
+            if abs(v - lo) < 1e-9:
+                out[j] = "lower"
+            elif abs(v - hi) < 1e-9:
+                out[j] = "upper"
+        return out
+
+    def boundary(self, n: int = 64, step: float = 1.0,
+                 probes: int = 24) -> tuple[BoundaryPatch, ...]:
         """The patches of the singular surfaces that lie on the workspace envelope.
 
         A surface point is kept when one normal direction is blocked to first order and its
-        patch passes the perturbation test: points stepped ``step`` mm outward are not
-        reachable (more than step/4 away from the workspace).
+        patch passes the perturbation test: of ``probes`` points spread over the patch and
+        stepped ``step`` mm outward, at least one is not reachable (more than step/4 away from
+        the workspace, by the least-distance solve of :meth:`reachable` without its IK
+        refinement, so that a doubtful patch is kept rather than dropped).
         """
         n = self._check_n(n)
-        key = (n, float(step))
+        key = (n, float(step), int(probes))
         if key in self._boundary_cache:
             return self._boundary_cache[key]
         meshes = self._meshes(self._sets, n)
@@ -367,17 +388,24 @@ class Workspace:
             keep = (side != 0) & np.isfinite(P).all(axis=-1)
             if not keep.any():
                 continue
-            out = N * side[..., None]
-            # perturbation test on up to 6 points of the patch
             ii, jj = np.nonzero(keep)
-            pick = np.linspace(0, len(ii) - 1, min(6, len(ii))).round().astype(int)
-            probe = P[ii[pick], jj[pick]] + step * out[ii[pick], jj[pick]]
-            d = self.reachable(probe).distance
-            if not (d > step / 4).any():
+            pick = np.linspace(0, len(ii) - 1, min(probes, len(ii))).round().astype(int)
+            pi, pj = ii[pick], jj[pick]
+            sg = np.where(side[pi, pj] == 2, 1.0, side[pi, pj])
+            probe_pts = np.vstack([P[pi, pj] + step * sg[:, None] * N[pi, pj],
+                                P[pi, pj] - step * sg[:, None] * N[pi, pj]])
+            d = self._reach_lm(probe_pts)[0].reshape(2, -1)
+            two = side[pi, pj] == 2
+            out_plus = (d[0] > step / 4)  # stepped along the blocked side: unreachable
+            out_minus = two & (d[1] > step / 4)
+            if not (out_plus.any() or out_minus.any()):
                 continue
+            # both-blocked points: the outward side is the one found unreachable
+            flip = -1.0 if out_minus.sum() > (out_plus & two).sum() else 1.0
+            sign = np.where(side == 2, flip, side)
             pts = np.where(keep[..., None], P, np.nan)
             patches.append(BoundaryPatch(s.index, s.type, pts,
-                                         np.where(keep[..., None], out, np.nan)))
+                                         np.where(keep[..., None], N * sign[..., None], np.nan)))
         self._boundary_cache[key] = tuple(patches)
         return self._boundary_cache[key]
 
@@ -412,6 +440,23 @@ class Workspace:
             raise ValueError(f"points must have shape (3,) or (N, 3) in mm, got {np.shape(points)}")
         if not np.isfinite(X).all():
             raise ValueError("points must be finite (mm)")
+        dist, qbest = self._reach_lm(X, tol, starts, iterations)
+        far = np.nonzero(dist > tol)[0]
+        if len(far):  # confirm with the IK core's joint-limited closest-point solve
+            res = self._hand.ik(self.finger, X[far], method="newton", objective="distance",
+                                tol=tol)
+            for m, r in zip(far, res):
+                if r.distance < dist[m]:
+                    dist[m] = r.distance
+                    qbest[m] = r.q
+        ok = dist <= tol
+        dist = np.where(ok, 0.0, dist)
+        if single:
+            return Reach(ok[:1], dist[:1], qbest[:1])
+        return Reach(ok, dist, qbest)
+
+    def _reach_lm(self, X, tol: float = 1e-3, starts: int = 4, iterations: int = 40):
+        """(distance (N,), q (N, n)) by projected Levenberg-Marquardt from nearby samples."""
         Qc, Pc = self._sample_cloud()
         N = len(X)
         d2 = ((X[:, None, :] - Pc[None, :, :]) ** 2).sum(-1)
@@ -446,18 +491,15 @@ class Workspace:
             better = costn < cost
             Q = np.where(better[:, None], Qn, Q)
             lam = np.clip(np.where(better, lam * 0.3, lam * 10.0), 1e-12, 1e8)
-            if np.sqrt(np.minimum(cost, costn)).max() < tol * 1e-3:
+            best = np.minimum(cost, costn).reshape(N, k).min(axis=1)
+            if np.sqrt(best).max() < tol * 1e-3:
                 break
         tip = np.asarray(_functions.function(f"{self.finger}_fingertip")(Q.T, p)).T
         dist = np.linalg.norm(tip - Tm, axis=1).reshape(N, k)
         best = dist.argmin(axis=1)
         dist = dist[np.arange(N), best]
         qbest = Q.reshape(N, k, self._n)[np.arange(N), best]
-        ok = dist <= tol
-        dist = np.where(ok, 0.0, dist)
-        if single:
-            return Reach(ok[:1], dist[:1], qbest[:1])
-        return Reach(ok, dist, qbest)
+        return dist, qbest
 
     # ---- plotting -------------------------------------------------------------------------
     def plot(self, ax=None, which: str = "boundary", n: int = 32, view=(20, -60),

@@ -185,8 +185,36 @@ class Solver:
         key = (len(self.fr.R.gens), frozenset(p.items()))
         if key not in _FACTOR_CACHE:
             _, fl = p.factor_list()
-            _FACTOR_CACHE[key] = tuple(dict(g) for g, _ in fl)
+            out = []
+            for g, _ in fl:
+                out.extend(self._trig_split(g))
+            _FACTOR_CACHE[key] = tuple(dict(g) for g in out)
         return tuple(self.fr.R.from_dict(g) for g in _FACTOR_CACHE[key])
+
+    def _trig_split(self, g) -> list:
+        """Factors s_k or c_k that divide g only modulo s_k² + c_k² = 1 (invisible to
+        factoring over the integers), split off: g = s_k q means g vanishes at (c, s) =
+        (±1, 0), and then s_k g = (1 - c_k²) q in normal form (likewise c_k g = c_k² q)."""
+        R = self.fr.R
+        for k in range(self.n):
+            c, s = self.fr.c[k], self.fr.s[k]
+            if g.degree(c) <= 0 and g.degree(s) <= 0:
+                continue
+            if g in (c, s):
+                continue
+            for lin, pts, den in ((s, ((1, 0), (-1, 0)), 1 - c**2),
+                                  (c, ((0, 1), (0, -1)), c**2)):
+                if all(g.subs([(c, a), (s, b)]) == 0 for a, b in pts):
+                    q, r = (lin * g).rem(self.fr.ident).div(den)
+                    if r == 0 and q != 0:
+                        rest = q.factor_list()[1]
+                        out = [lin]
+                        for h, _ in rest:
+                            if not h.is_ground:
+                                out.extend(self._trig_split(h))
+                        return out
+        del R
+        return [g]
 
     def numeric(self, expr: sp.Expr, values: dict) -> float:
         """expr at the default lengths and the joint values ``values`` {c_k/s_k symbol: x}."""
@@ -458,6 +486,7 @@ def finger_sets(finger: str, progress=print):
     n = len(fr.s)
     minors = {}
     factored = []
+    solver = Solver(finger, fr, minors)
     for cols in itertools.combinations(range(n), 3):
         d = minor(fr, cols)
         if d == 0:
@@ -469,7 +498,8 @@ def finger_sets(finger: str, progress=print):
                 coeff, fl = d.factor_list()
                 _FACTOR_CACHE[key] = (coeff, [(dict(g), m) for g, m in fl])
             coeff, fl = _FACTOR_CACHE[key]
-            fl = [(fr.R.from_dict(g), m) for g, m in fl]
+            # split off the factors sin q_k / cos q_k hidden by the reduction mod s² + c² = 1
+            fl = [(h, m) for g, m in fl for h in solver._trig_split(fr.R.from_dict(g))]
             fac = (coeff, fl)
             minors[cols] = tuple(g for g, _ in fl if not g.is_ground)
         factored.append({
@@ -482,7 +512,6 @@ def finger_sets(finger: str, progress=print):
                 if finger in _LATEX_FINGERS else None),
         })
     progress(f"  {finger}: {len(minors)} minors factored")
-    solver = Solver(finger, fr, minors)
     for k in range(0, n - 2):
         for L in itertools.combinations(range(n), k):
             for combo in itertools.product(("lower", "upper"), repeat=k):

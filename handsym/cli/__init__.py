@@ -11,7 +11,7 @@ import importlib
 import sys
 
 #: Subcommand modules, in the order ``handsym --help`` lists them.
-COMMANDS = ("fk", "ik", "plot_posture", "export", "demo")
+COMMANDS = ("fk", "ik", "plot_posture", "export", "workspace", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -94,10 +94,32 @@ def export_files(hand, out: Path) -> list[str]:
             "metres, radians, the 25 joints named as in handsym"]
 
 
+def workspace_figure(hand, out: Path) -> list[str]:
+    """The index finger's singular surfaces (thesis Figures 4.3-4.4), coloured by type."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ws = hand.workspace("index")
+    fig = plt.figure(figsize=(12, 6))
+    for k, view in enumerate(((20, -60), (70, -90))):
+        ws.plot(fig.add_subplot(1, 2, k + 1, projection="3d"), which="all", n=20, view=view)
+    fig.tight_layout()
+    fig.savefig(out / "workspace_index.png", dpi=100)
+    plt.close(fig)
+    c = ws.counts()
+    ok, d = hand.reachable("index", hand.fingertip("index", hand.neutral_posture) + [0, 0, 60])
+    return [f"index: {len(ws.singular_sets)} singular sets (Type I {c[1]}, II {c[2]}, "
+            f"III {c[3]})", f"neutral fingertip + 60 mm dorsal: reachable {ok}, "
+            f"{d:.1f} mm away", "wrote workspace_index.png"]
+
+
 #: The demo's steps, in order: (title, function).
 STEPS = [("forward kinematics", forward_kinematics),
          ("inverse kinematics", inverse_kinematics),
-         ("export URDF and MJCF", export_files)]
+         ("export URDF and MJCF", export_files),
+         ("workspace", workspace_figure)]
 
 
 def run(args) -> int:
