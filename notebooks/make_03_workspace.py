@@ -35,15 +35,18 @@ Units: mm and rad; tables print degrees.
 
 code(r"""
 import math
+
+import matplotlib
+import matplotlib.pyplot as plt
 import numpy as np
 import sympy as sp
-import matplotlib
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+from IPython.display import Math, display
 
-from handsym.hand import Hand
-from handsym import workspace as W
 from derive import symbolic as sy
+from handsym import workspace as W
+from handsym.hand import Hand
+
+matplotlib.use("Agg")
 
 hand = Hand()  # HL 190, HB 90 (Section 5.5)
 """)
@@ -90,7 +93,8 @@ num.update({bi: (hi - lo) / 2 for bi, (lo, hi) in zip(b, lim)})
 def rank_of(q, at_limit):
     sub = dict(num)
     for k in range(n):
-        sub[fs.c[k]] = math.cos(q[k]); sub[fs.s[k]] = math.sin(q[k])
+        sub[fs.c[k]] = math.cos(q[k])
+        sub[fs.s[k]] = math.sin(q[k])
         sub[lam[k]] = math.pi / 2 if k in at_limit else 0.3
     M = np.array(Hq.xreplace(sub).evalf(), dtype=float)
     return np.linalg.matrix_rank(M, tol=1e-8)
@@ -121,7 +125,6 @@ $c^2 + s^2 = 1$ and factors it (`derive/steps/workspace.py`):
 """)
 
 code(r"""
-from IPython.display import Math, display
 for m in W.minors("thumb"):
     display(Math(r"\det J_{(" + ",".join(m["columns"]) + r")} = " + m["latex"]))
 """)
@@ -135,8 +138,11 @@ code(r"""
 l1, l2, l3 = p[:3]
 Q = hand.random_postures(200, rng)[:, :5]
 J = hand.jacobian("thumb", Q)
-d345 = np.linalg.det(J[:, :, [2, 3, 4]]); f345 = l2 * l3 * (l2 + l3 * np.cos(Q[:, 4])) * np.sin(Q[:, 4]) * np.cos(Q[:, 3])
-d234 = np.linalg.det(J[:, :, [1, 2, 3]]); f234 = -l1 * (l2 + l3 * np.cos(Q[:, 4]))**2 * np.sin(2 * Q[:, 3]) / 2
+c4, s4, c5, s5 = np.cos(Q[:, 3]), np.sin(Q[:, 3]), np.cos(Q[:, 4]), np.sin(Q[:, 4])
+d345 = np.linalg.det(J[:, :, [2, 3, 4]])
+f345 = l2 * l3 * (l2 + l3 * c5) * s5 * c4
+d234 = np.linalg.det(J[:, :, [1, 2, 3]])
+f234 = -l1 * (l2 + l3 * c5) ** 2 * np.sin(2 * Q[:, 3]) / 2
 print("max |det(q3,q4,q5)| - |SPEC|:", np.abs(np.abs(d345) - np.abs(f345)).max())
 print("max |det(q2,q3,q4)| - |SPEC|:", np.abs(np.abs(d234) - np.abs(f234)).max())
 assert np.allclose(np.abs(d345), np.abs(f345), atol=1e-6) and np.allclose(np.abs(d234), np.abs(f234), atol=1e-6)
@@ -168,7 +174,6 @@ Counts of every finger's sets:
 """)
 
 code(r"""
-import collections
 table = []
 for f in hand.fingers:
     c = hand.workspace(f).counts()
@@ -200,12 +205,38 @@ of q3 (two roots), a generated CasADi function evaluates it:
 code(r"""
 sol = [s for s in ws.singular_sets if s.solved == "thumb_cmc_flex"
        and set(s.limits) == {"thumb_mcp_flex", "thumb_ip_flex"}]
-print(sol[0])
-print("relation:", W.relations("thumb")[sol[0].solved_function]["equation"][:120], "...")
-Qs = ws.postures(sol[0].index, 9).reshape(-1, 5); Qs = Qs[np.isfinite(Qs).all(1)]
-sv = np.linalg.svd(hand.jacobian("thumb", Qs)[:, :, :3], compute_uv=False)
-print("sigma_3 / sigma_1 of the (q1,q2,q3) columns on the set:", (sv[:, 2] / sv[:, 0]).max())
-assert (sv[:, 2] / sv[:, 0]).max() < 1e-9
+for s in sol:
+    Qs = ws.postures(s.index, 9).reshape(-1, 5)
+    Qs = Qs[np.isfinite(Qs).all(1)]
+    print(s, "-", len(Qs), "of 81 grid points have a root within the range of q2")
+assert not any(np.isfinite(ws.postures(s.index, 9)).all(-1).any() for s in sol)
+""")
+
+md(r"""
+So the $F_2 = 0$ branch gives $	an q_2 = (\ell_{I-1} + \dots)/(\sin q_4 (\ell_{I-2} + \ell_{I-3}\cos q_5))$,
+i.e. $q_2 pprox -84°$ or $63°$: **outside q2's range (−25..35°) for every limit combination** of
+q4 and q5 — the surface SPEC §7 describes does not exist within the limits of Table 4.1.
+
+The $F_1 = 0$ branch fixes q3 to a constant. Over the integers $F_1$ is hidden inside the
+irreducible 17-term minor; the derivation finds it as the common root of the coefficients $A, B, C$
+of the minor written as $A\cos q_2 + B\sin q_2 + C$ (where every q2 solves it):
+""")
+
+code(r"""
+f1 = [s for s in ws.singular_sets if set(s.limits) == {"thumb_mcp_flex", "thumb_ip_flex"}
+      and "thumb_mcp_abd" in s.fixed and s.fixed_kind["thumb_mcp_abd"] == "root"]
+for s in f1:
+    print(s)
+l1, l2, l3 = p[:3]
+for s in f1:
+    q4, q5, q3 = s.fixed["thumb_mcp_flex"], s.fixed["thumb_ip_flex"], s.fixed["thumb_mcp_abd"]
+    F1 = l2 * math.sin(q3) * math.cos(q4) + l3 * math.sin(q3) * math.cos(q4) * math.cos(q5) + l3 * math.sin(q5) * math.cos(q3)
+    assert abs(F1) < 1e-9, F1
+    Qs = ws.postures(s.index, 7).reshape(-1, 5)
+    sv = np.linalg.svd(hand.jacobian("thumb", Qs)[:, :, :3], compute_uv=False)
+    print("  F1 =", F1, " max sigma_3/sigma_1 of the (q1, q2, q3) columns:", (sv[:, 2] / sv[:, 0]).max())
+    assert (sv[:, 2] / sv[:, 0]).max() < 1e-9
+assert len(f1) == 2
 """)
 
 md(r"""
@@ -275,8 +306,12 @@ md(r"""
   does not move when the abduction turns), whose image is a curve — kept and marked. (3) The
   factorisation must be taken modulo $c^2 + s^2 = 1$: over the integers the (q1, q2, q3) minor of
   the thumb is irreducible, yet it is $\ell_{I-1} F_1 F_2$ on the circle (SPEC §7); handsym splits
-  off hidden factors $\sin q_k$, $\cos q_k$, but not a general hidden factor such as $F_1$ — see
-  docs/workspace.md for what this leaves out.
+  off hidden factors $\sin q_k$, $\cos q_k$ and finds hidden one-joint factors such as $F_1$ as
+  common roots of the solved relation's coefficients. (4) SPEC §7's $q_2 = g(q_3)$ surface lies
+  outside q2's range for every limit combination; its $F_1$ sets (q3 = 6.79° and 11.56°) are real.
+  (5) Some branches are not solved in closed form (a factor not linear in any one joint's
+  cos/sin, or two joints to solve at once); they are listed per finger in
+  `generated/workspace_sets.json` (`not_closed_form`) and in docs/workspace.md.
 """)
 
 

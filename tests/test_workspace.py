@@ -34,13 +34,16 @@ def _boundary_points(finger, n=64):
     return P[np.isfinite(P).all(axis=1)]
 
 
-def _lsq_reach(finger, X, starts=8, iterations=300):
+def _lsq_reach(finger, X, starts=12, iterations=800):
     """Joint-limited least squares (projected Levenberg-Marquardt), written for the test."""
     lim = _limits(finger)
     lo, hi = lim[:, 0], lim[:, 1]
     n = len(lo)
     rng = np.random.default_rng(1)
     cloud = lo + (hi - lo) * rng.random((20000, n))
+    # with every corner of the joint box and its mid-face points (postures at limits)
+    grid = np.array(np.meshgrid(*[[a, (a + b) / 2, b] for a, b in lim], indexing="ij"))
+    cloud = np.vstack([cloud, grid.reshape(n, -1).T])
     tips = HAND.fingertip(finger, cloud)
     d2 = ((X[:, None, :] - tips[None]) ** 2).sum(-1)
     idx = np.argsort(d2, axis=1)[:, :starts]
@@ -59,6 +62,24 @@ def _lsq_reach(finger, X, starts=8, iterations=300):
         better = (((HAND.fingertip(finger, Qn) - T) ** 2).sum(1)) < (r**2).sum(1)
         Q = np.where(better[:, None], Qn, Q)
         lam = np.clip(np.where(better, lam * 0.3, lam * 4), 1e-12, 1e6)
+    # polish: undamped Gauss-Newton (pseudo-inverse) with step halving, for the slow linear
+    # convergence of damped steps onto singular (fold) points
+    for _ in range(300):
+        J = HAND.jacobian(finger, Q)
+        r = HAND.fingertip(finger, Q) - T
+        g = np.einsum("mxk,mx->mk", J, r)
+        held = ((Q <= lo) & (g > 0)) | ((Q >= hi) & (g < 0))
+        J = np.where(held[:, None, :], 0.0, J)
+        dq = -np.einsum("mkx,mx->mk", np.linalg.pinv(J, rcond=1e-12), r)
+        cost = (r**2).sum(1)
+        step = np.ones(len(Q))
+        for _ in range(12):
+            Qn = np.clip(Q + step[:, None] * dq, lo, hi)
+            better = ((HAND.fingertip(finger, Qn) - T) ** 2).sum(1) < cost
+            Q = np.where(better[:, None], Qn, Q)
+            step = np.where(better, 0.0, step / 2)
+            if not step.any():
+                break
     dist = np.linalg.norm(HAND.fingertip(finger, Q) - T, axis=1).reshape(len(X), starts)
     return dist.min(axis=1)
 

@@ -417,6 +417,50 @@ class Solver:
                 self.unsupported.append((self.finger, dict(br.fixed_limits), str(f)))
                 continue
             self.recurse(polys[1:], free, fixed_q, br, (f, a), depth + 1)
+            # where A = B = C = 0 every q_a solves f: a hidden factor of f (modulo
+            # s² + c² = 1) in the other joint alone, e.g. SPEC §7's F1(q3)
+            others = [k for k in V if k != a]
+            if len(others) == 1 and len(polys) == 1:
+                for r in self.common_roots(f, a, others[0], fixed_q):
+                    b = others[0]
+                    nb = Branch(dict(br.fixed_limits), {**br.fixed_roots, b: sp.Float(r, 15)},
+                                list(br.solved), list(br.notes) + [
+                                    f"hidden factor: every {FINGERS[self.finger].joints[a]}"])
+                    self.emit([k for k in free if k != b], {**fixed_q, b: r}, nb, None)
+
+    def common_roots(self, f, a: int, b: int, fixed_q: dict) -> list[float]:
+        """Angles q_b within range where all of A, B, C of f = A c_a + B s_a + C vanish
+        (numerically, at the default hand: a scan and a golden-section refinement)."""
+        fs = self.fs
+        poly = sp.Poly(f.as_expr(), fs.c[a], fs.s[a])
+        coeffs = [poly.coeff_monomial(x) for x in (fs.c[a], fs.s[a], 1)]
+        vals = self.joint_value_symbols(fixed_q)
+
+        def norm2(q):
+            v = {**vals, fs.c[b]: math.cos(q), fs.s[b]: math.sin(q)}
+            return sum(self.numeric(e, v) ** 2 for e in coeffs)
+
+        lo, hi = self.lims[b]
+        grid = np.linspace(lo, hi, 401)
+        vals_g = np.array([norm2(q) for q in grid])
+        scale = max(vals_g.max(), 1e-300)
+        out = []
+        for i in range(len(grid)):
+            left = vals_g[i - 1] if i > 0 else np.inf
+            right = vals_g[i + 1] if i + 1 < len(grid) else np.inf
+            if vals_g[i] <= left and vals_g[i] <= right:
+                x0, x1 = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+                g = (math.sqrt(5) - 1) / 2
+                for _ in range(80):
+                    m1, m2 = x1 - g * (x1 - x0), x0 + g * (x1 - x0)
+                    if norm2(m1) < norm2(m2):
+                        x1 = m2
+                    else:
+                        x0 = m1
+                x = (x0 + x1) / 2
+                if norm2(x) < 1e-20 * scale and all(abs(x - y) > 1e-6 for y in out):
+                    out.append(x)
+        return out
 
     def solvable_joint(self, f, V):
         """The joint (latest in the chain) in which f is linear in (cos, sin)."""
