@@ -67,10 +67,12 @@ def _lsq_reach(finger, X, starts=12, iterations=800):
     for _ in range(300):
         J = HAND.jacobian(finger, Q)
         r = HAND.fingertip(finger, Q) - T
-        g = np.einsum("mxk,mx->mk", J, r)
-        held = ((Q <= lo) & (g > 0)) | ((Q >= hi) & (g < 0))
-        J = np.where(held[:, None, :], 0.0, J)
-        dq = -np.einsum("mkx,mx->mk", np.linalg.pinv(J, rcond=1e-12), r)
+        held = np.zeros(Q.shape, dtype=bool)
+        for _ in range(3):  # active set: hold the joints at a bound that the step pushes out
+            Jh = np.where(held[:, None, :], 0.0, J)
+            dq = -np.einsum("mkx,mx->mk", np.linalg.pinv(Jh, rcond=1e-12), r)
+            held |= ((Q <= lo + 1e-12) & (dq < 0)) | ((Q >= hi - 1e-12) & (dq > 0))
+        dq = np.where(held, 0.0, dq)
         cost = (r**2).sum(1)
         step = np.ones(len(Q))
         for _ in range(12):
