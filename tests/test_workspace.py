@@ -244,3 +244,22 @@ def test_reachable_agrees_with_the_sample_cloud(finger):
     assert (dist >= 4.9).all(), dist.min()
     single = HAND.reachable(finger, outside[0])
     assert single[0] is False and single[1] >= 4.9
+
+
+# ---- CLI -------------------------------------------------------------------------------------
+
+def test_cli_lists_the_80_thumb_type_iii_sets(capsys):
+    from handsym.cli import main
+
+    assert main(["workspace", "thumb", "--list", "--type", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "Type III 80" in out
+    assert sum(line.lstrip().startswith("#") for line in out.splitlines()) == 80
+
+
+def test_cli_plots_the_envelope(tmp_path, capsys):
+    from handsym.cli import main
+
+    path = tmp_path / "index.png"
+    assert main(["workspace", "index", "--plot", str(path), "--which", "all", "--n", "6"]) == 0
+    assert path.stat().st_size > 10_000
