@@ -22,6 +22,7 @@ from __future__ import annotations
 import importlib.resources
 import json
 import math
+import re
 from dataclasses import dataclass
 from functools import cache
 from types import MappingProxyType
@@ -206,10 +207,19 @@ class Workspace:
         for (fname, qf), members in groups.items():
             s0 = members[0]
             u1, u2 = self._grid(s0, n)
-            U1, U2 = np.meshgrid(u1, u2, indexing="ij")
-            U = np.vstack([U1.ravel(), U2.ravel()])
+            dep = self._depends(fname, s0.free)
             QF = np.array(qf, dtype=float).reshape(-1, 1)
-            roots = np.asarray(_functions.function(fname)(U, QF, p)).reshape(2, n, n)
+            fun = _functions.function(fname)
+            if dep == (True, False):  # the relation involves the first free joint only
+                U = np.vstack([u1, np.full(n, u2[0])])
+                roots = np.repeat(np.asarray(fun(U, QF, p)).reshape(2, n, 1), n, axis=2)
+            elif dep == (False, True):
+                U = np.vstack([np.full(n, u1[0]), u2])
+                roots = np.repeat(np.asarray(fun(U, QF, p)).reshape(2, 1, n), n, axis=1)
+            else:
+                U1, U2 = np.meshgrid(u1, u2, indexing="ij")
+                U = np.vstack([U1.ravel(), U2.ravel()])
+                roots = np.asarray(fun(U, QF, p)).reshape(2, n, n)
             k = self.joints.index(s0.solved)
             lo, hi = self._lims[k]
             for s in members:
@@ -217,6 +227,15 @@ class Workspace:
                 r = np.where((r >= lo - 1e-9) & (r <= hi + 1e-9), np.clip(r, lo, hi), np.nan)
                 out[s.index] = r
         return out
+
+    def _depends(self, fname: str, free) -> tuple[bool, bool]:
+        """Whether the solved relation ``fname`` involves each of the two free joints."""
+        eq = relations(self.finger)[fname]["equation"]
+        out = []
+        for j in free:
+            num = FINGERS[self.finger].joint_indices[self.joints.index(j)] + 1
+            out.append(re.search(rf"\b[cs]{num}\b", eq) is not None)
+        return tuple(out)
 
     def postures(self, i: int, n: int = 64) -> np.ndarray:
         """(n, n, n_joints) joint angles (rad) of set ``i`` on an n×n grid of its free joints.
