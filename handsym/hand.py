@@ -8,7 +8,9 @@ generated function (CasADi maps it over the columns), never in a Python loop.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -30,6 +32,13 @@ _MIRROR3 = np.diag([-1.0, 1.0, 1.0])
 _MIRROR4 = np.diag([-1.0, 1.0, 1.0, 1.0])
 
 
+@cache
+def _zeros(n: int) -> np.ndarray:
+    z = np.zeros(n)
+    z.setflags(write=False)
+    return z
+
+
 def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool]:
     """``q`` as a float array of shape (N, n), and whether it was a single posture.
 
@@ -45,9 +54,11 @@ def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool
         raise ValueError(f"{name} must have shape ({n},) or (N, {n}) (joint angles in radians), "
                          f"got shape {a.shape}")
     a = a.reshape(-1, n)
-    bad = ~np.isfinite(a)
-    if bad.any():
-        rows, cols = np.nonzero(bad)
+    # x * 0 is 0 for finite x and NaN otherwise, so one dot product checks every angle: a few
+    # times cheaper than np.isfinite(a).any() on one posture (microsecond FK calls, issue #7).
+    s = a.dot(_zeros(n))
+    if not (math.isfinite(s[0]) if len(s) == 1 else np.isfinite(s).all()):
+        rows, cols = np.nonzero(~np.isfinite(a))
         raise ValueError(f"{name} must be finite; non-finite value at posture {rows[0]}, "
                          f"joint {cols[0]}")
     return a, single
@@ -124,22 +135,29 @@ class Hand:
         The left hand is the right hand mirrored in the wrist frame's x = 0 plane.
     wrist_pose : (4, 4) array, optional
         ``world_T_wrist``: places the wrist frame in a world frame (default identity).
+    backend : ``"auto"``, ``"compiled"`` or ``"vm"``, optional
+        How the generated functions run (:mod:`handsym._functions`): compiled C (built once
+        per user and cached), CasADi's virtual machine, or compiled when a C compiler works
+        (default: ``$HANDSYM_BACKEND``, else ``"auto"``). The numbers are the same.
 
     Joint angles are radians, ordered q1..q25 as in :data:`handsym.model.JOINT_NAMES`.
     """
 
     def __init__(self, hl: float | None = None, hb: float | None = None, *,
-                 preset: str = "thesis", side: str = "right", wrist_pose=None):
+                 preset: str = "thesis", side: str = "right", wrist_pose=None,
+                 backend: str | None = None):
         self._model = HandModel.from_anthropometry(hl, hb, preset=preset, side=side)
         self._wrist_pose = as_rigid_transform(np.eye(4) if wrist_pose is None else wrist_pose)
         self._p_all = self._model.all_parameters
+        self._backend = _functions.check_backend(backend)
 
     @classmethod
-    def from_model(cls, model: HandModel, wrist_pose=None) -> Hand:
+    def from_model(cls, model: HandModel, wrist_pose=None, backend: str | None = None) -> Hand:
         hand = cls.__new__(cls)
         hand._model = model
         hand._wrist_pose = as_rigid_transform(np.eye(4) if wrist_pose is None else wrist_pose)
         hand._p_all = model.all_parameters
+        hand._backend = _functions.check_backend(backend)
         return hand
 
     def __repr__(self) -> str:
@@ -152,6 +170,8 @@ class Hand:
     hb = property(lambda self: self._model.hb, doc="Hand breadth (mm).")
     side = property(lambda self: self._model.side, doc='"right" or "left".')
     preset = property(lambda self: self._model.preset, doc="Name of the preset.")
+    backend = property(lambda self: self._backend,
+                       doc='The backend asked for: "auto", "compiled" or "vm".')
     fingers = FINGER_NAMES
     joint_names = JOINT_NAMES
     joints = JOINTS
@@ -173,7 +193,7 @@ class Hand:
 
     def with_wrist_pose(self, wrist_pose) -> Hand:
         """The same hand with its wrist placed at ``wrist_pose`` (``world_T_wrist``)."""
-        return Hand.from_model(self._model, wrist_pose)
+        return Hand.from_model(self._model, wrist_pose, backend=self._backend)
 
     def finger_joints(self, finger: str) -> tuple[int, ...]:
         """Positions in q of the joints of ``finger``."""
@@ -206,6 +226,8 @@ class Hand:
     def _to_frame_vectors(self, v: np.ndarray, frame: str, axis: int) -> np.ndarray:
         """Direction vectors stacked along ``axis`` (size 3): mirror and rotate only."""
         check_name("frame", frame, FRAMES)
+        if self.side == "right" and frame == "wrist":
+            return v  # nothing to turn
         M = np.eye(3)
         if self.side == "left":
             M = _MIRROR3
@@ -224,10 +246,9 @@ class Hand:
         Rows are thumb, index, middle, ring, small; ``frame`` is ``"wrist"`` or ``"world"``.
         """
         Q, single = as_postures(q)
-        out = np.asarray(_functions.function("hand_fingertips")(Q.T, self._p_all))
-        tips = out.T.reshape(-1, 5, 3)
-        tips = self._to_frame_points(tips, frame)
-        return tips[0] if single else tips
+        (tips,) = _functions.evaluate("hand_fingertips", Q[0] if single else Q, self._p_all,
+                                      backend=self._backend)
+        return self._to_frame_points(np.swapaxes(tips, -1, -2), frame)  # (N, 5, 3) / (5, 3)
 
     def _finger_q(self, finger: str, q) -> tuple[np.ndarray, bool]:
         """Accept q of shape (25,)/(N, 25) or (n_finger,)/(N, n_finger) for one finger."""
@@ -246,10 +267,9 @@ class Hand:
     def fingertip(self, finger: str, q, frame: str = "wrist") -> np.ndarray:
         """One fingertip (mm): (3,) or (N, 3). ``q``: the 25 angles or the finger's own."""
         Q, single = self._finger_q(finger, q)
-        out = np.asarray(_functions.function(f"{finger}_fingertip")(
-            Q.T, self._model.parameters[finger])).T
-        out = self._to_frame_points(out, frame)
-        return out[0] if single else out
+        (out,) = _functions.evaluate(f"{finger}_fingertip", Q[0] if single else Q,
+                                     self._model.parameters[finger], backend=self._backend)
+        return self._to_frame_points(out[..., 0], frame)  # (N, 3) / (3,)
 
     def jacobian(self, finger: str, q, frame: str = "wrist") -> np.ndarray:
         """d fingertip / d q of ``finger`` (mm/rad): (3, n) or (N, 3, n).
@@ -258,11 +278,9 @@ class Hand:
         joints in chain order (``hand.finger_joints(finger)``).
         """
         Q, single = self._finger_q(finger, q)
-        n = FINGERS[finger].n_joints
-        _, J = _functions.function(f"{finger}_jacobian")(Q.T, self._model.parameters[finger])
-        J = np.asarray(J).reshape(3, -1, n).transpose(1, 0, 2)  # (N, 3, n)
-        J = self._to_frame_vectors(J, frame, axis=1)
-        return J[0] if single else J
+        _, J = _functions.evaluate(f"{finger}_jacobian", Q[0] if single else Q,
+                                   self._model.parameters[finger], backend=self._backend)
+        return self._to_frame_vectors(J, frame, axis=-2)  # (N, 3, n) / (3, n)
 
     def frames(self, q, frame: str = "wrist") -> dict[str, np.ndarray]:
         """Every frame of every finger: ``{finger: (n + 2, 4, 4)}`` or ``(N, n + 2, 4, 4)``.
@@ -275,9 +293,10 @@ class Hand:
         out = {}
         for finger, chain in FINGERS.items():
             k = chain.n_joints + 1
-            M = np.asarray(_functions.function(f"{finger}_frames")(
-                Q[:, list(chain.joint_indices)].T, self._model.parameters[finger]))
-            T = M.reshape(4, -1, k, 4).transpose(1, 2, 0, 3)  # (N, k, 4, 4)
+            (M,) = _functions.evaluate(f"{finger}_frames", Q[:, list(chain.joint_indices)],
+                                       self._model.parameters[finger], backend=self._backend)
+            # M (N, 4, 4k) views a (N, 4k, 4) buffer: column-major 4x4 blocks side by side
+            T = np.swapaxes(M, 1, 2).reshape(-1, k, 4, 4).swapaxes(2, 3)  # (N, k, 4, 4)
             base = np.broadcast_to(self._model.base_transform(finger), (len(Q), 1, 4, 4))
             T = np.concatenate([base, T], axis=1)
             if self.side == "left":
