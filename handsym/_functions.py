@@ -141,6 +141,9 @@ def _compiled_module(module: str):
 
 def _reset_compiled() -> None:
     """Forget loaded libraries and compile failures (tests change CC or the cache folder)."""
+    from handsym import backend as _backend
+
+    _backend._load_cached.cache_clear()
     with _lock:
         _compiled.clear()
         _warned.clear()
