@@ -184,7 +184,8 @@ def evaluate(name: str, *inputs, backend: str | None = None) -> tuple[np.ndarray
     """
     f = _evaluators.get((name, backend))  # a plain dict: cheaper than evaluator()'s cache
     if f is None:
-        f = _evaluators[(name, backend)] = evaluator(name, backend)
+        f = evaluator(name, backend)
+        f = _evaluators[(name, backend)] = getattr(f, "call", f)
     return f(*inputs)
 
 

@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 #: Bumped whenever the C wrapper below or the metadata format changes (part of the cache key).
-WRAPPER_VERSION = 2
+WRAPPER_VERSION = 3
 
 DEFAULT_CFLAGS = "-O2"
 #: Batches at least this large are split over the threads (below it a thread costs more).
@@ -202,6 +202,8 @@ static void* hs_thread(void* p) {
   return 0;
 }
 
+static casadi_int hs_offset = 16;
+CASADI_SYMBOL_EXPORT void handsym_set_offset(casadi_int off) { hs_offset = off; }
 /* The data pointer of a numpy array object at byte offset `off` (see _data_offset). */
 CASADI_SYMBOL_EXPORT void* handsym_peek(const char* obj, casadi_int off) {
   return *(void* const*) (obj + off);
@@ -245,6 +247,13 @@ CASADI_SYMBOL_EXPORT int handsym_batch_%(name)s(casadi_int n, int nthreads, casa
   casadi_real* out[%(n_out)d] = {%(outs)s};
   return hs_batch(&hs_info_%(name)s, in, step, out, n, nthreads);
 }
+/* one point, arguments are numpy array objects (data pointer at hs_offset): the fewer the
+   arguments, the cheaper the ctypes call */
+CASADI_SYMBOL_EXPORT int handsym_one_%(name)s(%(one_params)s) {
+  const casadi_real* arg[%(sz_arg)d] = {%(one_ins)s};
+  casadi_real* res[%(sz_res)d] = {%(one_outs)s};
+%(one_work)s
+}
 """
 
 
@@ -272,6 +281,15 @@ def c_source(module: str, functions: dict) -> tuple[str, dict]:
             "ins": ", ".join(f"HS_PTR(a{k}, off)" for k in range(n_in)),
             "steps": ", ".join(f"s{k}" for k in range(n_in)),
             "outs": ", ".join(f"HS_PTR(r{k}, off)" for k in range(n_out)),
+            "one_params": ", ".join([f"const void* a{k}" for k in range(n_in)]
+                                    + [f"void* r{k}" for k in range(n_out)]),
+            "one_ins": ", ".join(f"HS_PTR(a{k}, hs_offset)" for k in range(n_in)),
+            "one_outs": ", ".join(f"HS_PTR(r{k}, hs_offset)" for k in range(n_out)),
+            "one_work": (f"  casadi_int iw[{f.sz_iw() + 1}];\n  casadi_real w[{f.sz_w() + 1}];\n"
+                         f"  return {name}(arg, res, iw, w, 0);"
+                         if f.sz_w() + f.sz_iw() < 32768 else  # else: heap work arrays
+                         f"  const casadi_int step[{n_in}] = {{0}};\n"
+                         f"  return hs_run(&hs_info_{name}, arg, step, res, 0, 1);"),
         })
         meta["functions"][name] = {
             "inputs": [[f.name_in(k), f.nnz_in(k)] for k in range(n_in)],
@@ -355,6 +373,9 @@ class CompiledFunction:
         self._single = getattr(pylib, f"handsym_batch_{name}")
         for fn in (self._batch, self._single):
             fn.argtypes, fn.restype = argtypes, ctypes.c_int
+        self._one = getattr(pylib, f"handsym_one_{name}")
+        self._one.argtypes = [ctypes.c_void_p] * (self.n_in + self.n_out)
+        self._one.restype = ctypes.c_int
         self._nthreads = num_threads()
         self._offset = data_offset
         self._fast = self._make_fast() if data_offset else None
@@ -367,17 +388,17 @@ class CompiledFunction:
         cond = " and ".join(f"type(x{k}) is ndarray and x{k}.shape == {(n,)!r} and "
                             f"x{k}.dtype is F64 and x{k}.flags.c_contiguous"
                             for k, n in enumerate(self.input_sizes))
-        src = [f"def fast({', '.join(xs)}):",
-               f"    if {cond}:"]
+        src = [f"def fast({', '.join(x + '=None' for x in xs)}, *more):",
+               f"    if not more and {cond}:"]
         src += [f"        r{k} = empty({(c, r)!r})" for k, (r, c) in enumerate(self.output_shapes)]
-        args = ", ".join(["1, 1, OFF"] + [f"id(x{k}), 0" for k in range(self.n_in)]
+        args = ", ".join([f"id(x{k})" for k in range(self.n_in)]
                          + [f"id(r{k})" for k in range(self.n_out)])
-        src += [f"        if single({args}):",
+        src += [f"        if one({args}):",
                 "            raise RuntimeError(FAILED)",
                 f"        return ({''.join(f'{r}.T, ' for r in rs)})",
-                f"    return general({', '.join(xs)})"]
+                f"    return general(*(x for x in ({', '.join(xs)}, *more) if x is not None))"]
         env = {"ndarray": np.ndarray, "F64": np.dtype(np.float64), "empty": np.empty,
-               "OFF": self._offset, "single": self._single, "general": self._general,
+               "one": self._one, "general": self._general,
                "FAILED": f"the compiled {self.name} failed"}
         exec("\n".join(src), env)  # noqa: S102 - code built above from sizes only
         return env["fast"]
@@ -386,6 +407,11 @@ class CompiledFunction:
         if self._fast is not None and len(inputs) == self.n_in:
             return self._fast(*inputs)
         return self._general(*inputs)
+
+    @property
+    def call(self):
+        """The cheapest callable with the same behaviour as calling this object."""
+        return self._fast or self._general
 
     def _general(self, *inputs):
         if len(inputs) != self.n_in:
@@ -419,6 +445,8 @@ class CompiledModule:
         self._lib = ctypes.CDLL(str(path))
         self._pylib = ctypes.PyDLL(str(path))
         offset = _data_offset(self._pylib)
+        self._pylib.handsym_set_offset.argtypes = [ctypes.c_longlong]
+        self._pylib.handsym_set_offset(offset)
         self.functions = {name: CompiledFunction(name, m, self._lib, self._pylib, offset)
                           for name, m in meta["functions"].items()}
 

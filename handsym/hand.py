@@ -248,7 +248,7 @@ class Hand:
         Q, single = as_postures(q)
         (tips,) = _functions.evaluate("hand_fingertips", Q[0] if single else Q, self._p_all,
                                       backend=self._backend)
-        return self._to_frame_points(np.swapaxes(tips, -1, -2), frame)  # (N, 5, 3) / (5, 3)
+        return self._to_frame_points(tips.swapaxes(-1, -2), frame)  # (N, 5, 3) / (5, 3)
 
     def _finger_q(self, finger: str, q) -> tuple[np.ndarray, bool]:
         """Accept q of shape (25,)/(N, 25) or (n_finger,)/(N, n_finger) for one finger."""
@@ -260,7 +260,8 @@ class Hand:
             whole_hand = True
         if whole_hand:
             Q, single = as_postures(q)
-            return Q[:, list(chain.joint_indices)], single
+            idx = chain.joint_indices  # a finger's joints are consecutive in q: a slice, no copy
+            return Q[:, idx[0]:idx[-1] + 1], single
         return as_postures(q, chain.n_joints,
                            name=f"q (for the {finger}: {N_JOINTS} or {chain.n_joints} angles)")
 
