@@ -12,8 +12,10 @@ Evaluating
 
 * Inputs: one numpy array per input of the generated function, in its order. Each is either
   ``(n_k,)``, shared by every point, or ``(N, n_k)``, one row per point (``(1, n_k)`` is
-  shared too). C-contiguous float64 arrays are used in place, without a copy; anything else is
-  converted once.
+  shared too); ``n_k`` is the input's number of entries (a matrix input flattened column by
+  column, as CasADi stores it; a plain number for a 1×1 input). C-contiguous float64 arrays
+  are used in place, without a copy; anything else is converted once. Inputs are not checked
+  for NaN or infinity: the public API validates what users give it before calling.
 * Outputs: a tuple, one array per output of size ``rows × cols``: shape ``(N, rows, cols)``
   when any input has N rows, else ``(rows, cols)``. (Column vectors keep their ``cols = 1``.)
   On the compiled backend a batch output is a transposed view of one C-contiguous
@@ -24,9 +26,13 @@ Evaluating
   (compiled when a compiler works, else the VM with a one-line warning). The default is
   ``$HANDSYM_BACKEND`` or ``"auto"``. Both give the same numbers (to rounding, ~1e-13 mm).
 
-For hot loops, :func:`evaluator` returns the callable once (``f = evaluator(name)``,
-``f(q, p)``), skipping the per-call lookup. :func:`function` gives the CasADi function itself
-(symbolic use, e.g. building an NLP).
+A single point costs about 2 µs on the compiled backend (about 0.4 µs of it the C code for
+the whole hand), a batch about 0.2-0.4 µs per point; the VM costs some 40 µs per call. For hot
+loops, :func:`evaluator` returns the callable once (``f = evaluator(name)``, ``f(q, p)``),
+skipping the per-call lookup. Batches are the fast way: an IK solver iterating many targets,
+or a workspace sampler evaluating a grid, should pass all points in one call.
+:func:`function` gives the CasADi function itself (symbolic use, e.g. building an NLP), and
+:func:`compiled_function` the compiled one as a ``casadi.Function`` (``casadi.external``).
 """
 
 from __future__ import annotations
@@ -101,6 +107,7 @@ class VMFunction:
             raise TypeError(f"{self.name} takes {len(self.input_sizes)} inputs "
                             f"({', '.join(self.input_names)}), got {len(inputs)}")
         arrays = [np.asarray(x, dtype=float) for x in inputs]
+        arrays = [a.reshape(1) if a.ndim == 0 else a for a in arrays]  # a scalar for a 1x1 input
         n, single = batch_size(self.name, self.input_names, self.input_sizes, arrays)
         # CasADi maps the function over columns: a batch input goes in as (n_k, N)
         args = [(a.T if a.shape[0] > 1 else a[0]) if a.ndim == 2 else a for a in arrays]

@@ -419,6 +419,7 @@ class CompiledFunction:
                             f"({', '.join(self.input_names)}), got {len(inputs)}")
         arrays = [x if (type(x) is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous)
                   else np.ascontiguousarray(x, dtype=np.float64) for x in inputs]
+        arrays = [a.reshape(1) if a.ndim == 0 else a for a in arrays]  # a scalar for a 1x1 input
         n, single = batch_size(self.name, self.input_names, self.input_sizes, arrays)
         outs = [np.empty((n, c, r)) for r, c in self.output_shapes]
         if self._offset:  # the C side reads each array's data pointer from the object
@@ -496,6 +497,11 @@ def _load_cached(module: str, key: str, directory: Path) -> CompiledModule:
 def _load(module, key, compiler, directory, progress) -> CompiledModule:
     with _load_lock:
         meta_path = directory / f"{module}-{key}.json"
-        if not meta_path.exists() or not (directory / f"{module}-{key}.so").exists():
-            _compile(module, compiler, key, directory, progress)
-        return _load_cached(module, key, directory)
+        try:
+            if not meta_path.exists() or not (directory / f"{module}-{key}.so").exists():
+                _compile(module, compiler, key, directory, progress)
+            return _load_cached(module, key, directory)
+        except (OSError, ValueError, KeyError) as exc:
+            # unwritable cache folder, a library the loader refuses, damaged metadata
+            raise CompileError(f"cannot build or load the compiled {module!r} functions in "
+                               f"{directory}: {exc}") from exc

@@ -226,3 +226,18 @@ def test_address_fallback_path_gives_the_same_numbers(monkeypatch):
     for args in ((q, p), (q[4], p[4])):
         for a, b in zip(fast(*args), slow(*args)):
             np.testing.assert_array_equal(a, b)
+
+
+def test_an_unusable_cache_folder_falls_back_too(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("HANDSYM_CACHE_DIR", str(blocker / "cache"))
+    _functions._reset_compiled()
+    try:
+        with pytest.raises(backend.CompileError, match="cannot build or load"):
+            _functions.evaluator("thumb_fingertip", "compiled")
+        with pytest.warns(RuntimeWarning, match="compiled backend unavailable"):
+            f = _functions.evaluator("thumb_fingertip", "auto")
+        assert isinstance(f, _functions.VMFunction)
+    finally:
+        _functions._reset_compiled()
