@@ -32,6 +32,9 @@ _MIRROR3 = np.diag([-1.0, 1.0, 1.0])
 _MIRROR4 = np.diag([-1.0, 1.0, 1.0, 1.0])
 
 
+_F64 = np.dtype(np.float64)
+
+
 @cache
 def _zeros(n: int) -> np.ndarray:
     z = np.zeros(n)
@@ -45,7 +48,7 @@ def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool
     Raises ``ValueError`` stating the expected shape, or naming non-finite entries.
     """
     try:
-        a = np.asarray(q, dtype=float)
+        a = q if type(q) is np.ndarray and q.dtype == _F64 else np.asarray(q, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be an array of joint angles in radians of shape ({n},) "
                          f"or (N, {n}); got {q!r}") from exc
@@ -53,11 +56,11 @@ def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool
     if a.ndim not in (1, 2) or a.shape[-1] != n or a.size == 0:
         raise ValueError(f"{name} must have shape ({n},) or (N, {n}) (joint angles in radians), "
                          f"got shape {a.shape}")
-    a = a.reshape(-1, n)
     # x * 0 is 0 for finite x and NaN otherwise, so one dot product checks every angle: a few
     # times cheaper than np.isfinite(a).any() on one posture (microsecond FK calls, issue #7).
     s = a.dot(_zeros(n))
-    if not (math.isfinite(s[0]) if len(s) == 1 else np.isfinite(s).all()):
+    a = a.reshape(-1, n)
+    if not (math.isfinite(s) if single else np.isfinite(s).all()):
         rows, cols = np.nonzero(~np.isfinite(a))
         raise ValueError(f"{name} must be finite; non-finite value at posture {rows[0]}, "
                          f"joint {cols[0]}")
