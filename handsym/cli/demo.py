@@ -50,8 +50,27 @@ def forward_kinematics(hand, out: Path) -> list[str]:
     return lines
 
 
+def backends(hand, out: Path) -> list[str]:
+    """The compiled backend beside CasADi's virtual machine on the same batch."""
+    from handsym import Hand, _functions
+
+    used = _functions.backend_name("hand_fingertips", hand.backend)
+    Q = hand.random_postures(20_000, rng=1)
+    vm = Hand.from_model(hand.model, hand.wrist_pose, backend="vm")
+    lines = [f"backend in use: {used} (asked for {hand.backend!r})"]
+    for label, h in (("this hand's backend", hand), ("CasADi virtual machine", vm)):
+        h.fingertips(Q[:10])
+        t0 = time.perf_counter()
+        tips = h.fingertips(Q)
+        dt = time.perf_counter() - t0
+        lines.append(f"{label:<24} {len(Q) / dt / 1e6:6.2f} M postures/s")
+    lines.append(f"largest difference between the two: "
+                 f"{np.abs(tips - hand.fingertips(Q)).max():.1e} mm")
+    return lines
+
+
 #: The demo's steps, in order: (title, function).
-STEPS = [("forward kinematics", forward_kinematics)]
+STEPS = [("forward kinematics", forward_kinematics), ("compiled backend", backends)]
 
 
 def run(args) -> int:
