@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 #: Bumped whenever the C wrapper below or the metadata format changes (part of the cache key).
-WRAPPER_VERSION = 3
+WRAPPER_VERSION = 4
 
 DEFAULT_CFLAGS = "-O2"
 #: Batches at least this large are split over the threads (below it a thread costs more).
@@ -170,35 +170,56 @@ typedef int (*hs_fn)(const casadi_real**, casadi_real**, casadi_int*, casadi_rea
 typedef struct {
   hs_fn f; int n_in, n_out; casadi_int sz_arg, sz_res, sz_iw, sz_w; const casadi_int* nnz_out;
 } hs_info;
+/* Threads take chunks of points from a shared counter until none are left: on a machine
+   whose cores are busy with other work, a fixed split would wait for the slowest half. */
+#define HS_CHUNK 512
 typedef struct {
   const hs_info* F; const casadi_real* const* in; const casadi_int* step;
-  casadi_real* const* out; casadi_int i0, i1; int status;
+  casadi_real* const* out; casadi_int n; casadi_int* next; int status;
 } hs_job;
 
-static int hs_run(const hs_info* F, const casadi_real* const* in, const casadi_int* step,
-                  casadi_real* const* out, casadi_int i0, casadi_int i1) {
-  int status = 0;
+static void* hs_alloc(const hs_info* F) {
   void* mem = malloc(F->sz_arg * sizeof(casadi_real*) + F->sz_res * sizeof(casadi_real*)
                      + (F->sz_iw + 1) * sizeof(casadi_int) + (F->sz_w + 1) * sizeof(casadi_real));
-  if (!mem) return 2;
+  if (mem) memset(mem, 0, (F->sz_arg + F->sz_res) * sizeof(casadi_real*));
+  return mem;
+}
+
+static int hs_range(const hs_info* F, void* mem, const casadi_real* const* in,
+                    const casadi_int* step, casadi_real* const* out, casadi_int i0,
+                    casadi_int i1) {
   const casadi_real** a = (const casadi_real**) mem;
   casadi_real** r = (casadi_real**) (a + F->sz_arg);
   casadi_int* iw = (casadi_int*) (r + F->sz_res);
   casadi_real* w = (casadi_real*) (iw + F->sz_iw + 1);
-  for (casadi_int k = 0; k < F->sz_arg; ++k) a[k] = 0;
-  for (casadi_int k = 0; k < F->sz_res; ++k) r[k] = 0;
   for (casadi_int i = i0; i < i1; ++i) {
     for (int k = 0; k < F->n_in; ++k) a[k] = in[k] + i * step[k];
     for (int k = 0; k < F->n_out; ++k) r[k] = out[k] + i * F->nnz_out[k];
-    if (F->f(a, r, iw, w, 0)) { status = 1; break; }
+    if (F->f(a, r, iw, w, 0)) return 1;
   }
+  return 0;
+}
+
+static int hs_run(const hs_info* F, const casadi_real* const* in, const casadi_int* step,
+                  casadi_real* const* out, casadi_int i0, casadi_int i1) {
+  void* mem = hs_alloc(F);
+  if (!mem) return 2;
+  int status = hs_range(F, mem, in, step, out, i0, i1);
   free(mem);
   return status;
 }
 
 static void* hs_thread(void* p) {
   hs_job* j = (hs_job*) p;
-  j->status = hs_run(j->F, j->in, j->step, j->out, j->i0, j->i1);
+  void* mem = hs_alloc(j->F);
+  if (!mem) { j->status = 2; return 0; }
+  for (;;) {
+    casadi_int i0 = __atomic_fetch_add(j->next, HS_CHUNK, __ATOMIC_RELAXED);
+    if (i0 >= j->n) break;
+    casadi_int i1 = i0 + HS_CHUNK < j->n ? i0 + HS_CHUNK : j->n;
+    if (hs_range(j->F, mem, j->in, j->step, j->out, i0, i1)) { j->status = 1; break; }
+  }
+  free(mem);
   return 0;
 }
 
@@ -214,22 +235,21 @@ CASADI_SYMBOL_EXPORT void* handsym_peek(const char* obj, casadi_int off) {
 static int hs_batch(const hs_info* F, const casadi_real* const* in, const casadi_int* step,
                     casadi_real* const* out, casadi_int n, int nthreads) {
   if (nthreads > HS_MAX_THREADS) nthreads = HS_MAX_THREADS;
-  if (nthreads <= 1 || n < 2 * nthreads) return hs_run(F, in, step, out, 0, n);
+  if (nthreads <= 1 || n < 2 * HS_CHUNK) return hs_run(F, in, step, out, 0, n);
   hs_job jobs[HS_MAX_THREADS];
   pthread_t tid[HS_MAX_THREADS];
   int started[HS_MAX_THREADS];
+  casadi_int next = 0;
   int status = 0;
   for (int t = 0; t < nthreads; ++t) {
     jobs[t].F = F; jobs[t].in = in; jobs[t].step = step; jobs[t].out = out;
-    jobs[t].i0 = n * t / nthreads; jobs[t].i1 = n * (t + 1) / nthreads; jobs[t].status = 0;
+    jobs[t].n = n; jobs[t].next = &next; jobs[t].status = 0;
   }
-  /* the calling thread takes the first share */
   for (int t = 1; t < nthreads; ++t)
     started[t] = pthread_create(&tid[t], 0, hs_thread, &jobs[t]) == 0;
-  hs_thread(&jobs[0]);
+  hs_thread(&jobs[0]);  /* the calling thread works too, until no chunk is left */
   for (int t = 1; t < nthreads; ++t) {
     if (started[t]) pthread_join(tid[t], 0);
-    else hs_thread(&jobs[t]);  /* no thread: do its share here */
     if (jobs[t].status) status = jobs[t].status;
   }
   return status ? status : jobs[0].status;
