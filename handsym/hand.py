@@ -27,6 +27,11 @@ from handsym.model import (
 
 FRAMES = ("wrist", "world")
 
+# A finger's joints are consecutive in q: a slice is a view, where a list of indices copies.
+_FINGER_SLICES = {f: slice(c.joint_indices[0], c.joint_indices[-1] + 1)
+                  for f, c in FINGERS.items()}
+assert all(tuple(range(N_JOINTS))[_FINGER_SLICES[f]] == c.joint_indices for f, c in FINGERS.items())
+
 # Mirror in the wrist frame's x = 0 plane: the left hand is the right one reflected.
 _MIRROR3 = np.diag([-1.0, 1.0, 1.0])
 _MIRROR4 = np.diag([-1.0, 1.0, 1.0, 1.0])
@@ -258,13 +263,13 @@ class Hand:
         check_name("finger", finger, FINGER_NAMES)
         chain = FINGERS[finger]
         try:
-            whole_hand = np.shape(q)[-1:] == (N_JOINTS,)
+            shape = q.shape if type(q) is np.ndarray else np.shape(q)
+            whole_hand = shape[-1:] == (N_JOINTS,)
         except ValueError:  # ragged input: let as_postures explain
             whole_hand = True
         if whole_hand:
             Q, single = as_postures(q)
-            idx = chain.joint_indices  # a finger's joints are consecutive in q: a slice, no copy
-            return Q[:, idx[0]:idx[-1] + 1], single
+            return Q[:, _FINGER_SLICES[finger]], single
         return as_postures(q, chain.n_joints,
                            name=f"q (for the {finger}: {N_JOINTS} or {chain.n_joints} angles)")
 
