@@ -24,7 +24,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import timeit
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +33,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from handsym import Hand, _functions  # noqa: E402
+from handsym.hand import as_postures  # noqa: E402
 
 N_BATCH = 100_000
 REPEAT = 7
@@ -94,10 +94,20 @@ class NumpyFK:
         return np.cross(np.array(zs), T[:3, 3] - np.array(os_)).T
 
 
-def per_call(fn, number: int, repeat: int = REPEAT) -> float:
-    """Median seconds per call of ``fn()``."""
-    times = timeit.repeat(fn, number=number, repeat=repeat)
-    return statistics.median(times) / number
+def per_call(fn, number: int, repeat: int = REPEAT) -> tuple[float, float]:
+    """Median seconds per call of ``fn()``: wall clock, and this process's CPU time.
+
+    On a shared machine the wall clock includes the time other processes held the core; the
+    CPU time does not (for single-threaded code it is what an idle machine would show; for the
+    threaded batch it is the sum over the threads)."""
+    walls, cpus = [], []
+    for _ in range(repeat):
+        w0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(number):
+            fn()
+        walls.append((time.perf_counter() - w0) / number)
+        cpus.append((time.process_time() - c0) / number)
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def cold_start(backend: str, runs: int = 5) -> tuple[float, float]:
@@ -138,50 +148,50 @@ def measure(derive: bool = True) -> dict:
     np.testing.assert_allclose(hv.fingertips(Q[:1000]), hc.fingertips(Q[:1000]), atol=1e-12)
 
     r = {}
+
+    def timed(key, fn, number, repeat=REPEAT, rate=False):
+        wall, cpu = per_call(fn, number, repeat)
+        r[key], r[key + "_cpu"] = (N_BATCH / wall, N_BATCH / cpu) if rate else (wall, cpu)
+
     # batch throughput, numpy in and out (postures/s)
     f_tips = _functions.evaluator("hand_fingertips", "compiled")
-    r["batch_compiled"] = N_BATCH / per_call(lambda: hc.fingertips(Q), 1)
+    timed("batch_compiled", lambda: hc.fingertips(Q), 1, rate=True)
     nthreads = f_tips._nthreads
     f_tips._nthreads = 1
-    r["batch_compiled_1thread"] = N_BATCH / per_call(lambda: hc.fingertips(Q), 1)
+    timed("batch_compiled_1thread", lambda: hc.fingertips(Q), 1, rate=True)
     f_tips._nthreads = nthreads
     r["threads"] = nthreads
-    r["batch_vm"] = N_BATCH / per_call(lambda: hv.fingertips(Q), 1, repeat=3)
-    r["batch_numpy"] = N_BATCH / per_call(lambda: base.fingertips(Q), 1, repeat=5)
+    timed("batch_vm", lambda: hv.fingertips(Q), 1, repeat=3, rate=True)
+    timed("batch_numpy", lambda: base.fingertips(Q), 1, repeat=5, rate=True)
 
     # one whole-hand FK call (s)
-    r["single_compiled"] = per_call(lambda: hc.fingertips(q), 20000)
-    r["single_evaluate"] = per_call(lambda: _functions.evaluate("hand_fingertips", q, p,
-                                                                backend="compiled"), 20000)
-    r["single_vm"] = per_call(lambda: hv.fingertips(q), 2000)
-    r["single_numpy"] = per_call(lambda: base.fingertips(q[None]), 500)
+    timed("single_compiled", lambda: hc.fingertips(q), 20000)
+    timed("single_evaluate",
+          lambda: _functions.evaluate("hand_fingertips", q, p, backend="compiled"), 20000)
+    timed("single_vm", lambda: hv.fingertips(q), 2000)
+    timed("single_numpy", lambda: base.fingertips(q[None]), 500)
 
     # one finger Jacobian (s)
     qi = q[list(hc.finger_joints("index"))].copy()
     pi = hc.parameters("index")
-    r["jac_compiled"] = per_call(lambda: hc.jacobian("index", q), 20000)
-    r["jac_evaluate"] = per_call(lambda: _functions.evaluate("index_jacobian", qi, pi,
-                                                             backend="compiled"), 20000)
-    r["jac_vm"] = per_call(lambda: hv.jacobian("index", q), 2000)
-    r["jac_numpy"] = per_call(lambda: base.jacobian(1, q), 2000)
+    timed("jac_compiled", lambda: hc.jacobian("index", q), 20000)
+    timed("jac_evaluate",
+          lambda: _functions.evaluate("index_jacobian", qi, pi, backend="compiled"), 20000)
+    timed("jac_vm", lambda: hv.jacobian("index", q), 2000)
+    timed("jac_numpy", lambda: base.jacobian(1, q), 2000)
 
     # where a single call's time goes: the C code itself, the bare ctypes call, the layers
     r["c_per_posture"] = 1.0 / r["batch_compiled_1thread"]
+    r["c_per_posture_cpu"] = 1.0 / r["batch_compiled_1thread_cpu"]
     one = f_tips._one  # the single-point C entry: numpy objects in, data pointers read in C
     out = np.empty((5, 3))
-    r["ctypes_call"] = per_call(lambda: one(id(q), id(p), id(out)), 20000)
-    r["as_postures"] = per_call(lambda: _validate(q), 20000)
+    timed("ctypes_call", lambda: one(id(q), id(p), id(out)), 20000)
+    timed("as_postures", lambda: as_postures(q), 20000)
 
     r["cold_compiled"], r["cold_compiled_wall"] = cold_start("compiled")
     r["cold_vm"], r["cold_vm_wall"] = cold_start("vm")
     r["derive"] = derivation_time() if derive else float("nan")
     return r
-
-
-def _validate(q):
-    from handsym.hand import as_postures
-
-    return as_postures(q)
 
 
 def _us(s):
@@ -197,32 +207,45 @@ def _ok(flag):
 
 
 def report(r: dict) -> str:
+    def row(label, key, fmt, target="", ok=None, vm=True, numpy=True):
+        cells = [label, fmt(r[key])]
+        cells.append(fmt(r[key.replace("compiled", "vm")]) if vm else "")
+        cells.append(fmt(r[key.replace("compiled", "numpy")]) if numpy else "")
+        cells += [target, "" if ok is None else _ok(ok)]
+        return "| " + " | ".join(cells) + " |"
+
+    def cpu_row(label, key, fmt, vm=True, numpy=True):
+        cells = [label, fmt(r[key + "_cpu"])]
+        cells.append(fmt(r[key.replace("compiled", "vm") + "_cpu"]) if vm else "")
+        cells.append(fmt(r[key.replace("compiled", "numpy") + "_cpu"]) if numpy else "")
+        return "| " + " | ".join(cells) + " |"
+
+    ratio = r["batch_compiled"] / r["batch_numpy"]
+    batch_label = f"whole-hand FK, batch of {N_BATCH:,} (`hand.fingertips(Q)`)"
     lines = [
         "## Forward kinematics (bench_fk.py)",
         "",
         "Medians; numpy in and out; all columns measured in the same run. *numpy baseline*: "
         "vectorised 4×4 D-H products written in the benchmark from SPEC §3–4 (checked "
         "against handsym to 1e-9 mm first). *CasADi VM*: `Hand(backend=\"vm\")`. "
-        "*handsym compiled*: `Hand(backend=\"compiled\")` (the default `\"auto\"` when a C "
-        f"compiler works), batches split over {r['threads']} threads.",
+        "*handsym compiled*: `Hand(backend=\"compiled\")` (what the default `\"auto\"` "
+        f"picks when a C compiler works), batches split over {r['threads']} threads.",
+        "",
+        "Wall clock (what the targets are about):",
         "",
         "| measurement | handsym compiled | CasADi VM | numpy baseline | target | |",
         "|---|---|---|---|---|---|",
-        f"| whole-hand FK, batch of {N_BATCH:.0e} (`hand.fingertips(Q)`) | "
-        f"{_mps(r['batch_compiled'])} | {_mps(r['batch_vm'])} | {_mps(r['batch_numpy'])} | "
-        f"≥ 3 M/s and ≥ 4× numpy ({r['batch_compiled'] / r['batch_numpy']:.1f}×) | "
-        f"{_ok(r['batch_compiled'] >= 3e6 and r['batch_compiled'] >= 4 * r['batch_numpy'])} |",
-        f"| same, one thread | {_mps(r['batch_compiled_1thread'])} | | | | |",
-        f"| one whole-hand FK call, `hand.fingertips(q)` | {_us(r['single_compiled'])} | "
-        f"{_us(r['single_vm'])} | {_us(r['single_numpy'])} | ≤ 3 µs | "
-        f"{_ok(r['single_compiled'] <= 3e-6)} |",
-        f"| same, `_functions.evaluate(\"hand_fingertips\", q, p)` | "
-        f"{_us(r['single_evaluate'])} | | | ≤ 3 µs | {_ok(r['single_evaluate'] <= 3e-6)} |",
-        f"| one index Jacobian, `hand.jacobian(\"index\", q)` | {_us(r['jac_compiled'])} | "
-        f"{_us(r['jac_vm'])} | {_us(r['jac_numpy'])} | ≤ 3 µs | "
-        f"{_ok(r['jac_compiled'] <= 3e-6)} |",
-        f"| same, `_functions.evaluate(\"index_jacobian\", q, p)` | {_us(r['jac_evaluate'])} | "
-        f"| | ≤ 3 µs | {_ok(r['jac_evaluate'] <= 3e-6)} |",
+        row(batch_label, "batch_compiled", _mps, f"≥ 3 M/s and ≥ 4× numpy ({ratio:.1f}×)",
+            r["batch_compiled"] >= 3e6 and ratio >= 4),
+        row("same, one thread", "batch_compiled_1thread", _mps, vm=False, numpy=False),
+        row("one whole-hand FK call, `hand.fingertips(q)`", "single_compiled", _us,
+            "≤ 3 µs", r["single_compiled"] <= 3e-6),
+        row("same, `_functions.evaluate(\"hand_fingertips\", q, p)`", "single_evaluate", _us,
+            "≤ 3 µs", r["single_evaluate"] <= 3e-6, vm=False, numpy=False),
+        row("one index Jacobian, `hand.jacobian(\"index\", q)`", "jac_compiled", _us,
+            "≤ 3 µs", r["jac_compiled"] <= 3e-6),
+        row("same, `_functions.evaluate(\"index_jacobian\", q, p)`", "jac_evaluate", _us,
+            "≤ 3 µs", r["jac_evaluate"] <= 3e-6, vm=False, numpy=False),
         f"| cold start: `import handsym; Hand()`, first FK call (warm cache) | "
         f"{r['cold_compiled']:.2f} s | {r['cold_vm']:.2f} s | | ≤ 1.5 s | "
         f"{_ok(r['cold_compiled'] <= 1.5)} |",
@@ -231,18 +254,36 @@ def report(r: dict) -> str:
         f"| derivation, `python -m derive --out tmp` (one run) | {r['derive']:.1f} s | | | "
         f"< 60 s | {_ok(r['derive'] < 60)} |",
         "",
-        "Where one whole-hand FK call's time goes (same run):",
+        "The same runs in this process's CPU time (leaves out the time other processes held "
+        "the cores; for the threaded batch it is the sum over both threads, so it is given "
+        "for one thread only):",
         "",
-        "| layer | time |",
-        "|---|---|",
-        f"| the compiled C code for one posture (1 / single-thread batch rate) | "
-        f"{_us(r['c_per_posture'])} |",
-        f"| + the bare ctypes call (prepared arguments, no checks) | {_us(r['ctypes_call'])} |",
-        f"| + `evaluate`: shape/dtype checks, output allocation | {_us(r['single_evaluate'])} |",
-        f"| + `Hand.fingertips`: `as_postures` validation ({_us(r['as_postures'])} alone), "
-        f"frame handling | {_us(r['single_compiled'])} |",
+        "| measurement | handsym compiled | CasADi VM | numpy baseline |",
+        "|---|---|---|---|",
+        cpu_row("whole-hand FK batch, postures per CPU-second", "batch_compiled_1thread", _mps,
+                vm=False, numpy=False).replace("| — |", "|"),
+        f"| (VM and numpy batch, postures per CPU-second) | | {_mps(r['batch_vm_cpu'])} | "
+        f"{_mps(r['batch_numpy_cpu'])} |",
+        cpu_row("one whole-hand FK call, `hand.fingertips(q)`", "single_compiled", _us),
+        cpu_row("same, `_functions.evaluate`", "single_evaluate", _us, vm=False, numpy=False),
+        cpu_row("one index Jacobian, `hand.jacobian`", "jac_compiled", _us),
+        cpu_row("same, `_functions.evaluate`", "jac_evaluate", _us, vm=False, numpy=False),
         "",
+        "Where one whole-hand FK call's time goes (same run; wall clock / CPU time):",
+        "",
+        "| layer | wall | CPU |",
+        "|---|---|---|",
     ]
+    for label, key in (
+            ("the compiled C code for one posture (1 / single-thread batch rate)",
+             "c_per_posture"),
+            ("+ the bare ctypes call (3 prepared arguments, no checks)", "ctypes_call"),
+            ("+ `evaluate`: shape/dtype checks, output allocation", "single_evaluate"),
+            ("+ `Hand.fingertips`: `as_postures` validation and frame handling",
+             "single_compiled"),
+            ("(`as_postures(q)` alone)", "as_postures")):
+        lines.append(f"| {label} | {_us(r[key])} | {_us(r[key + '_cpu'])} |")
+    lines.append("")
     return "\n".join(lines)
 
 

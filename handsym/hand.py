@@ -61,11 +61,12 @@ def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool
     if a.ndim not in (1, 2) or a.shape[-1] != n or a.size == 0:
         raise ValueError(f"{name} must have shape ({n},) or (N, {n}) (joint angles in radians), "
                          f"got shape {a.shape}")
-    # x * 0 is 0 for finite x and NaN otherwise, so one dot product checks every angle: a few
-    # times cheaper than np.isfinite(a).any() on one posture (microsecond FK calls, issue #7).
-    s = a.dot(_zeros(n))
+    # One posture: x * 0 is 0 for finite x and NaN otherwise, so one dot product checks every
+    # angle, a few times cheaper than np.isfinite (microsecond FK calls, issue #7). Not for
+    # batches: a matrix-vector product wakes BLAS threads, which then spin on the other core.
+    finite = math.isfinite(a.dot(_zeros(n))) if single else np.isfinite(a).all()
     a = a.reshape(-1, n)
-    if not (math.isfinite(s) if single else np.isfinite(s).all()):
+    if not finite:
         rows, cols = np.nonzero(~np.isfinite(a))
         raise ValueError(f"{name} must be finite; non-finite value at posture {rows[0]}, "
                          f"joint {cols[0]}")
