@@ -27,6 +27,7 @@ import hashlib
 import importlib
 import json
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -41,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 #: Bumped whenever the C wrapper below or the metadata format changes (part of the cache key).
-WRAPPER_VERSION = 4
+WRAPPER_VERSION = 5
 
 DEFAULT_CFLAGS = "-O2"
 #: Batches at least this large are split over the threads (below it a thread costs more).
@@ -277,6 +278,9 @@ CASADI_SYMBOL_EXPORT int handsym_one_%(name)s(%(one_params)s) {
 """
 
 
+_NULL_CHECKED_INPUT = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+
+
 def c_source(module: str, functions: dict) -> tuple[str, dict]:
     """The C text of one module (CasADi's code + the wrapper) and its metadata."""
     import casadi as ca
@@ -287,6 +291,11 @@ def c_source(module: str, functions: dict) -> tuple[str, dict]:
             cg.add(f)
         cg.generate(tmp + os.sep)
         text = Path(tmp, f"handsym_{module}.c").read_text()
+    # CasADi reads each input as `arg[i] ? arg[i][j] : 0` (a null input means zeros). The
+    # wrapper always passes every input, and without the branches the compiler pairs each
+    # sin(x) with its cos(x) into one sincos call (30 instead of 55 for the whole hand).
+    # casadi_function() wraps the library so that CasADi too passes every input.
+    text = _NULL_CHECKED_INPUT.sub(r"arg[\1][\2]", text)
     parts = [text, _WRAPPER_HEAD % {"version": WRAPPER_VERSION}]
     meta = {"module": module, "wrapper_version": WRAPPER_VERSION, "functions": {}}
     for name, f in functions.items():
@@ -475,7 +484,11 @@ class CompiledModule:
         """The compiled ``name`` as a ``casadi.Function`` (``casadi.external``)."""
         import casadi as ca
 
-        return ca.external(name, str(self.path))
+        ext = ca.external(name, str(self.path))
+        # through an MX function every input reaches the library as a buffer, never as a
+        # null pointer (see c_source: the compiled code reads its inputs unconditionally)
+        ins = ext.mx_in()
+        return ca.Function(name, ins, ext.call(ins), ext.name_in(), ext.name_out())
 
 
 def _data_offset(pylib: ctypes.PyDLL) -> int:
