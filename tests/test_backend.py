@@ -147,6 +147,10 @@ def test_casadi_external_loads_the_compiled_library():
     np.testing.assert_allclose(np.asarray(ext(q[0], p[0])),
                                np.asarray(_functions.function("small_frames")(q[0], p[0])),
                                rtol=0, atol=1e-12)
+    # an input left out means zeros to CasADi; the compiled code must get a buffer for it
+    got = ext(q=q[0])["frames"]
+    want = _functions.function("small_frames")(q=q[0])["frames"]
+    np.testing.assert_allclose(np.asarray(got), np.asarray(want), rtol=0, atol=1e-12)
 
 
 def test_first_use_compiles_once_then_the_cache_is_reused(fresh_cache, capfd, monkeypatch):
