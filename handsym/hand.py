@@ -293,22 +293,20 @@ class Hand:
         return self._to_frame_vectors(J, frame, axis=-2)  # (N, 3, n) / (3, n)
 
     def frames(self, q, frame: str = "wrist") -> dict[str, np.ndarray]:
-        """Every frame of every finger: ``{finger: (n + 2, 4, 4)}`` or ``(N, n + 2, 4, 4)``.
+        """Every frame of every finger: ``{finger: (n + 1, 4, 4)}`` or ``(N, n + 1, 4, 4)``.
 
-        Per finger: the base frame, the frame after each of its n joints (the last one is the
-        fingertip frame: its origin is the fingertip). Poses are ``wrist_T_k`` or
-        ``world_T_k``.
+        Per finger: entry 0 is the base frame (D-H frame 0), entry k the frame after its k-th
+        joint (D-H frame k); the last is the fingertip frame, whose origin is the fingertip.
+        Poses are ``wrist_T_k`` or ``world_T_k``.
         """
         Q, single = as_postures(q)
         out = {}
         for finger, chain in FINGERS.items():
             k = chain.n_joints + 1
-            (M,) = _functions.evaluate(f"{finger}_frames", Q[:, list(chain.joint_indices)],
+            (M,) = _functions.evaluate(f"{finger}_frames", Q[:, _FINGER_SLICES[finger]],
                                        self._model.parameters[finger], backend=self._backend)
             # M (N, 4, 4k) views a (N, 4k, 4) buffer: column-major 4x4 blocks side by side
-            T = np.swapaxes(M, 1, 2).reshape(-1, k, 4, 4).swapaxes(2, 3)  # (N, k, 4, 4)
-            base = np.broadcast_to(self._model.base_transform(finger), (len(Q), 1, 4, 4))
-            T = np.concatenate([base, T], axis=1)
+            T = M.swapaxes(1, 2).reshape(-1, k, 4, 4).swapaxes(2, 3)  # (N, k, 4, 4)
             if self.side == "left":
                 T = _MIRROR4 @ T @ _MIRROR4
             if frame == "world":
@@ -338,10 +336,63 @@ class Hand:
         return Q[0] if single else Q
 
     # ---- inverse kinematics (handsym.ik) ---------------------------------------------------
+    def ik(self, finger: str, target, method: str = "ipopt", objective: str = "distance",
+           coupled: bool = False, q0=None, frame: str = "wrist", tol: float = 1e-6,
+           weights=None, hold=()):
+        """Joint angles that put the fingertip of ``finger`` on ``target`` (thesis 3.5, 6.2).
+
+        ``target``: (3,) mm, or (N, 3) for a batch (then an :class:`~handsym.ik.IKBatchResult`);
+        ``frame``: ``"wrist"``, ``"world"`` (through ``wrist_pose``) or ``"local"`` (the
+        finger's base frame, as the thesis's examples). ``method``: ``"ipopt"`` or
+        ``"newton"``; ``objective``: ``"distance"`` (eq. 6.4) or ``"discomfort"`` (fingertip
+        on target, least range-normalised deviation from the neutral posture, per-joint
+        ``weights``); ``coupled``: impose eqs. 6.1-6.3. ``q0``: start (the finger's n angles or
+        all 25, rad; default neutral); ``hold``: joint names kept at their start value.
+        ``success`` means within ``tol`` mm and every joint
+        within its limits, checked on the returned ``q``. See :mod:`handsym.ik`.
+        """
+        from handsym import ik
+
+        return ik.solve(self, finger, target, method=method, objective=objective,
+                        coupled=coupled, q0=q0, frame=frame, tol=tol, weights=weights,
+                        hold=hold)
+
+
+    def ik_hand(self, targets, q=None, frame: str = "wrist", q0=None, **options):
+        """Inverse kinematics for any subset of the fingertips at once (e.g. a grasp).
+
+        ``targets``: ``{finger: (3,) mm}`` in the ``"wrist"`` or ``"world"`` frame; ``q``: the
+        posture (25,) rad kept by the fingers without a target (default neutral); ``q0``: a
+        start (25,) for the targeted fingers. ``options`` as for :meth:`ik` (``method``,
+        ``objective``, ``coupled``, ``tol``, ``weights`` for each targeted finger's joints).
+        Returns a :class:`~handsym.ik.HandIKResult` with all 25 angles.
+        """
+        from handsym import ik
+
+        return ik.solve_hand(self, targets, q=q, frame=frame, q0=q0, **options)
 
     # ---- workspace (handsym.workspace) ----------------------------------------------------
 
     # ---- export (handsym.export) ----------------------------------------------------------
+    def to_urdf(self, path, finger_diameter: float | None = None):
+        """Write the hand as URDF to ``path`` (metres, radians; root link ``wrist``).
+
+        The file is in the wrist frame (a URDF has no world: attach ``wrist`` with a fixed
+        joint of your own). ``finger_diameter`` (mm) sizes the capsules, default 0.2 HB.
+        Returns the path. See :mod:`handsym.export` and ``docs/export.md``.
+        """
+        from handsym import export
+
+        return export.write(export.urdf(self._model, finger_diameter), path)
+
+    def to_mjcf(self, path, finger_diameter: float | None = None):
+        """Write the hand as MJCF (MuJoCo) to ``path``; the ``wrist`` body is placed at
+        :attr:`wrist_pose`, tip frames are sites ``<finger>_tip``. Returns the path.
+        """
+        from handsym import export
+
+        return export.write(export.mjcf(self._model, self._wrist_pose, finger_diameter), path)
+
 
     # ---- sampling ---------------------------------------------------------------------------
     def random_postures(self, n: int, rng=None) -> np.ndarray:
