@@ -224,6 +224,8 @@ class Hand:
     # ---- frames ---------------------------------------------------------------------------
     def _to_frame_points(self, p: np.ndarray, frame: str) -> np.ndarray:
         """Points (..., 3) from the right-hand wrist frame to the requested frame and side."""
+        if frame == "wrist" and self._model.side == "right":
+            return p  # nothing to move (the common case first: microsecond calls)
         check_name("frame", frame, FRAMES)
         if self.side == "left":
             p = p @ _MIRROR3
@@ -234,9 +236,9 @@ class Hand:
 
     def _to_frame_vectors(self, v: np.ndarray, frame: str, axis: int) -> np.ndarray:
         """Direction vectors stacked along ``axis`` (size 3): mirror and rotate only."""
+        if frame == "wrist" and self._model.side == "right":
+            return v  # nothing to turn (the common case first: microsecond calls)
         check_name("frame", frame, FRAMES)
-        if self.side == "right" and frame == "wrist":
-            return v  # nothing to turn
         M = np.eye(3)
         if self.side == "left":
             M = _MIRROR3
