@@ -245,3 +245,25 @@ def test_an_unusable_cache_folder_falls_back_too(tmp_path, monkeypatch):
         assert isinstance(f, _functions.VMFunction)
     finally:
         _functions._reset_compiled()
+
+
+def test_concurrent_python_threads_get_their_own_results():
+    """Single points keep the GIL in C, batches release it: neither shares buffers."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    hand = Hand(backend="compiled")
+    Qs = [hand.random_postures(n, seed) for seed, n in enumerate((1, 7, 5000, 1, 300, 6000))]
+    want = [Hand(backend="vm").fingertips(Q) for Q in Qs]
+
+    def work(k):
+        out = []
+        for _ in range(20):
+            Q = Qs[k]
+            out.append(hand.fingertips(Q[0]) if len(Q) == 1 else hand.fingertips(Q))
+        return out
+
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(work, range(len(Qs))))
+    for k, outs in enumerate(results):
+        for got in outs:
+            np.testing.assert_allclose(got.reshape(want[k].shape), want[k], rtol=0, atol=1e-12)
