@@ -276,11 +276,19 @@ class Hand:
         return as_postures(q, chain.n_joints,
                            name=f"q (for the {finger}: {N_JOINTS} or {chain.n_joints} angles)")
 
+    def _finger_args(self, finger: str, q) -> tuple[np.ndarray, bool]:
+        """``_finger_q`` shaped for ``_functions.evaluate``: (n,) for one posture, else (N, n)."""
+        if type(q) is np.ndarray and q.shape == (N_JOINTS,):  # the hot case: one index op
+            check_name("finger", finger, FINGER_NAMES)
+            return as_postures(q)[0][0, _FINGER_SLICES[finger]], True
+        Q, single = self._finger_q(finger, q)
+        return (Q[0] if single else Q), single
+
     def fingertip(self, finger: str, q, frame: str = "wrist") -> np.ndarray:
         """One fingertip (mm): (3,) or (N, 3). ``q``: the 25 angles or the finger's own."""
-        Q, single = self._finger_q(finger, q)
-        (out,) = _functions.evaluate(f"{finger}_fingertip", Q[0] if single else Q,
-                                     self._model.parameters[finger], backend=self._backend)
+        x, _ = self._finger_args(finger, q)
+        (out,) = _functions.evaluate(f"{finger}_fingertip", x, self._model.parameters[finger],
+                                     backend=self._backend)
         return self._to_frame_points(out[..., 0], frame)  # (N, 3) / (3,)
 
     def jacobian(self, finger: str, q, frame: str = "wrist") -> np.ndarray:
@@ -289,9 +297,9 @@ class Hand:
         ``q`` is the 25 angles (or the finger's own n angles); columns follow the finger's
         joints in chain order (``hand.finger_joints(finger)``).
         """
-        Q, single = self._finger_q(finger, q)
-        _, J = _functions.evaluate(f"{finger}_jacobian", Q[0] if single else Q,
-                                   self._model.parameters[finger], backend=self._backend)
+        x, _ = self._finger_args(finger, q)
+        _, J = _functions.evaluate(f"{finger}_jacobian", x, self._model.parameters[finger],
+                                   backend=self._backend)
         return self._to_frame_vectors(J, frame, axis=-2)  # (N, 3, n) / (3, n)
 
     def frames(self, q, frame: str = "wrist") -> dict[str, np.ndarray]:
