@@ -1,0 +1,28 @@
+"""Task-oriented grasping (thesis Chapters 5 and 6).
+
+>>> from handsym import Hand
+>>> from handsym.grasp import load_object, plan
+>>> p = plan(Hand(), load_object("mug"), "drink", temperature="hot")
+>>> p.part, p.action
+('handle', 'PH3')
+
+Objects are data (:mod:`handsym.grasp.objects`, TOML files in ``handsym/data/objects``); the
+decision is a network of perceptrons (:mod:`.decision`); the rules of Section 5.7 are in
+:mod:`.rules`, the stability of Section 5.5 in :mod:`.stability`, the wrist pose, contacts
+and joint angles in :mod:`.synthesis`, and the flowchart of Figure 5.7 in :func:`plan`.
+"""
+
+from handsym.grasp.objects import (
+    GraspObject,
+    ObjectFileError,
+    library_names,
+    load_library,
+    load_object,
+)
+from handsym.grasp.planner import Plan, plan
+from handsym.grasp.rules import Action, ActionKind, finger_number, hands_needed
+from handsym.grasp.synthesis import GraspError
+
+__all__ = ["load_object", "load_library", "library_names", "plan", "Plan", "GraspObject",
+           "ObjectFileError", "GraspError", "Action", "ActionKind", "finger_number",
+           "hands_needed"]

@@ -1,0 +1,105 @@
+"""Fingertip inverse kinematics for the planner, with the IK module's solver when present.
+
+If the hand has ``ik`` (the inverse-kinematics module on main), each finger is solved with it
+(``objective="discomfort"``); otherwise, and whenever it does not reach, a damped
+least-squares solver projected onto the joint limits is used, started from a few postures
+at once (one batched evaluation of the generated Jacobian per iteration). Either way the
+result is checked by forward kinematics: a finger that does not reach its target is reported
+with the distance left, never as reached.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from handsym.model import FINGERS
+
+
+@dataclass(frozen=True)
+class FingerSolution:
+    finger: str
+    q: np.ndarray  #: the finger's own joint angles (n,), rad
+    distance: float  #: |fingertip - target|, mm
+    solver: str
+
+
+def _seeds(hand, finger: str) -> np.ndarray:
+    idx = list(hand.finger_joints(finger))
+    lo, hi = hand.joint_limits[idx, 0], hand.joint_limits[idx, 1]
+    neutral = hand.neutral_posture[idx]
+    mid = (lo + hi) / 2
+    return np.clip(np.array([neutral, mid, 0.5 * (neutral + mid), lo + 0.2 * (hi - lo),
+                             lo + 0.7 * (hi - lo)]), lo, hi)
+
+
+def solve_dls(hand, finger: str, target, iterations: int = 150, tol: float = 1e-3,
+              fixed: dict | None = None) -> FingerSolution:
+    """Damped least squares ``dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` clipped to the limits, several seeds.
+
+    ``target`` (3,) mm in the wrist frame. ``fixed`` maps chain positions of the finger to
+    angles held constant (e.g. ``{0: 0.0}`` keeps the ab/ad at 0). Among the seeds that reach
+    within ``tol``, the one nearest the neutral posture wins.
+    """
+    target = np.asarray(target, dtype=float)
+    idx = list(hand.finger_joints(finger))
+    lo, hi = hand.joint_limits[idx, 0], hand.joint_limits[idx, 1]
+    if fixed:
+        for k, v in fixed.items():
+            lo, hi = lo.copy(), hi.copy()
+            lo[k] = hi[k] = v
+    Q = np.clip(_seeds(hand, finger), lo, hi)
+    lam2 = 1.0  # mm²: damping, keeps steps small near the workspace boundary
+    for _ in range(iterations):
+        tips = hand.fingertip(finger, Q)
+        e = target - tips
+        err = np.linalg.norm(e, axis=1)
+        if err.min() < tol * 0.1:
+            break
+        J = hand.jacobian(finger, Q)
+        JJt = J @ J.transpose(0, 2, 1) + lam2 * np.eye(3)
+        dq = np.einsum("sji,sj->si", J, np.linalg.solve(JJt, e[..., None])[..., 0])
+        step = np.linalg.norm(dq, axis=1, keepdims=True)
+        dq = dq * np.minimum(1.0, 0.3 / np.maximum(step, 1e-12))  # at most 0.3 rad a step
+        Q = np.clip(Q + dq, lo, hi)
+    err = np.linalg.norm(target - hand.fingertip(finger, Q), axis=1)
+    ok = err < tol
+    neutral = hand.neutral_posture[idx]
+    if ok.any():
+        k = int(np.argmin(np.where(ok, np.linalg.norm(Q - neutral, axis=1), np.inf)))
+    else:
+        k = int(np.argmin(err))
+    return FingerSolution(finger, Q[k].copy(), float(err[k]), "damped least squares")
+
+
+def solve_finger(hand, finger: str, target, tol: float = 1e-3,
+                 fixed: dict | None = None) -> FingerSolution:
+    """The finger's angles that put its fingertip on ``target`` (wrist frame, mm)."""
+    best = None
+    if hasattr(hand, "ik") and not fixed:
+        try:
+            res = hand.ik(finger, np.asarray(target, dtype=float), objective="discomfort")
+            q = np.asarray(res.q, dtype=float)
+            if q.shape == (25,):
+                q = q[list(hand.finger_joints(finger))]
+            d = float(np.linalg.norm(hand.fingertip(finger, q) - target))
+            lim = hand.joint_limits[list(hand.finger_joints(finger))]
+            if np.all(q >= lim[:, 0] - 1e-9) and np.all(q <= lim[:, 1] + 1e-9):
+                best = FingerSolution(finger, q, d, "handsym IK (discomfort)")
+        except (TypeError, ValueError, AttributeError):  # contract not as expected: fall back
+            best = None
+    if best is None or best.distance >= tol:
+        alt = solve_dls(hand, finger, target, tol=tol, fixed=fixed)
+        if best is None or alt.distance < best.distance:
+            best = alt
+    return best
+
+
+def finger_reach(hand, finger: str) -> float:
+    """An upper bound of the distance (mm) from the finger's base to its fingertip."""
+    return float(sum(hand.model.segment_lengths[finger].values()))
+
+
+def n_joints(finger: str) -> int:
+    return FINGERS[finger].n_joints

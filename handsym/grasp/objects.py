@@ -1,0 +1,460 @@
+"""Objects as data: the attributes of thesis Section 5.5 read from TOML files.
+
+An object file describes the solid as named parts made of primitives (:mod:`.shapes`), its
+density (so weight W = V·γ), temperature, fragility, the tasks it affords, its initial and
+final position, the decision network that picks a grasp type from the task and attributes
+(:mod:`.decision`), and for each grasp type the part to grasp and how. The library shipped
+with handsym is in ``handsym/data/objects``; :func:`load_object` takes a library name or a
+path. A malformed file raises :class:`ObjectFileError` naming the file, the field and what
+was expected; nothing is half-loaded (the object is built only once every field checked).
+See ``docs/grasping.md`` for the file format.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+
+from handsym.grasp.decision import ACTIVATIONS, ATTRIBUTES, DecisionNetwork, Perceptron
+from handsym.grasp.rules import Action, ActionKind
+from handsym.grasp.shapes import SHAPE_FIELDS, SHAPES, Primitive, frame_from_axis
+
+GRAVITY = 9.80665  # m/s²
+#: Objects heavier than this are "heavy" for the decision unless the file says otherwise (N).
+HEAVY_WEIGHT_N = 10.0
+METHODS = ("sphere_precision", "wrap", "spread", "pinch", "touch")
+
+
+class ObjectFileError(ValueError):
+    """A malformed object file: says which file, which field and what was expected."""
+
+    def __init__(self, path, field: str, expected: str, got=None):
+        self.path, self.field, self.expected = str(path), field, expected
+        msg = f"{path}: field '{field}': expected {expected}"
+        if got is not None:
+            msg += f", got {got!r}"
+        super().__init__(msg)
+
+
+@dataclass(frozen=True)
+class Part:
+    """A named part of an object: a primitive, plus the size ``rho`` (mm) used to choose the
+    number of fingers (Section 5.7; defaults to the primitive's radius)."""
+
+    name: str
+    shape: Primitive
+    rho: float
+
+
+@dataclass(frozen=True)
+class GraspSpec:
+    """How to grasp the object for one grasp type (the decision network's output)."""
+
+    name: str
+    part: str
+    action: str  #: a family ("PH") numbered by the rules, or a full action ("PH3", "PG")
+    method: str  #: one of METHODS (see :mod:`.synthesis`)
+    at: tuple[float, float]  #: (u, v) on the part: the palm faces this point's normal
+    fingers_along: tuple[float, float, float]  #: direction the fingers point (object frame)
+    fingers: tuple[str, ...] | None  #: overrides the fingers the action would use
+    heavy_action: str | None  #: the action for a heavy object (e.g. "PG" for a side grasp)
+    heavy_method: str | None  #: the method for the heavy action (default: ``method``)
+    options: MappingProxyType  #: method-specific numbers (alpha_deg, standoff, ...)
+
+
+@dataclass(frozen=True)
+class StabilitySpec:
+    """For the tipping check of an upright object (Section 5.5)."""
+
+    base_radius: float  #: mm
+    push_force: float  #: N, the push a touch or pull exerts
+
+
+@dataclass(frozen=True)
+class GraspObject:
+    """An object with its attributes (Section 5.5). Lengths mm, masses g, weights N.
+
+    The object frame has z up; ``initial_position`` places its origin in the world (mm).
+    """
+
+    name: str
+    description: str
+    source: str
+    parts: MappingProxyType  # name -> Part
+    density: float  #: g/cm³
+    temperature: str | None
+    fragility: str | None
+    tasks: tuple[str, ...]
+    initial_position: np.ndarray
+    final_position: np.ndarray
+    decision: DecisionNetwork
+    grasps: MappingProxyType  # grasp type -> GraspSpec
+    stability: StabilitySpec | None
+    weight_class_override: str | None
+
+    @property
+    def volume(self) -> float:
+        """mm³ (the sum over parts; parts are taken not to overlap)."""
+        return sum(p.shape.volume for p in self.parts.values())
+
+    @property
+    def mass(self) -> float:
+        """g."""
+        return self.volume * self.density * 1e-3
+
+    @property
+    def specific_weight(self) -> float:
+        """γ = density · g, N/mm³."""
+        return self.density * 1e-6 * GRAVITY  # g/cm³ -> kg/mm³ -> N/mm³
+
+    @property
+    def weight(self) -> float:
+        """W = V · γ (Section 5.4), N."""
+        return self.volume * self.specific_weight
+
+    @property
+    def weight_class(self) -> str:
+        """The decision's weight attribute by default: "heavy" above 10 N, else "normal"."""
+        if self.weight_class_override is not None:
+            return self.weight_class_override
+        return "heavy" if self.weight > HEAVY_WEIGHT_N else "normal"
+
+    @property
+    def center_of_mass(self) -> np.ndarray:
+        """(3,) mm in the object frame (the parts' centroids weighted by volume)."""
+        vols = np.array([p.shape.volume for p in self.parts.values()])
+        cents = np.array([p.shape.centroid for p in self.parts.values()])
+        return vols @ cents / vols.sum()
+
+    @property
+    def inertia(self) -> np.ndarray:
+        """(3, 3) inertia tensor about the centre of mass, g·mm² (parallel-axis sum)."""
+        c = self.center_of_mass
+        total = np.zeros((3, 3))
+        for p in self.parts.values():
+            m = p.shape.volume * self.density * 1e-3
+            d = p.shape.centroid - c
+            total += p.shape.inertia(m) + m * (d @ d * np.eye(3) - np.outer(d, d))
+        return total
+
+    def signed_distance(self, p) -> np.ndarray:
+        """Signed distance (mm) of object-frame points (..., 3) to the whole object."""
+        return np.min([part.shape.signed_distance(p) for part in self.parts.values()], axis=0)
+
+    def summary(self) -> str:
+        return (f"{self.name}: {self.description} | parts {', '.join(self.parts)} | tasks "
+                f"{', '.join(self.tasks)} | V = {self.volume / 1e3:.1f} cm³, W = "
+                f"{self.weight:.2f} N")
+
+
+# --------------------------------------------------------------------------------------------
+# Loading
+# --------------------------------------------------------------------------------------------
+
+def library_names() -> tuple[str, ...]:
+    """Names of the objects shipped with handsym."""
+    d = resources.files("handsym") / "data" / "objects"
+    return tuple(sorted(p.name[:-5] for p in d.iterdir() if p.name.endswith(".toml")))
+
+
+def load_library() -> dict[str, GraspObject]:
+    return {n: load_object(n) for n in library_names()}
+
+
+def load_object(name_or_path) -> GraspObject:
+    """An object from the library (``"mug"``) or from a TOML file (a path)."""
+    if isinstance(name_or_path, Path) or (isinstance(name_or_path, str)
+                                          and (name_or_path.endswith(".toml")
+                                               or "/" in name_or_path)):
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ValueError(f"object file {path} does not exist")
+        text = path.read_text(encoding="utf-8")
+        return parse_object(text, str(path))
+    if not isinstance(name_or_path, str):
+        raise ValueError(f"object must be a library name or a path, got {name_or_path!r}")
+    names = library_names()
+    if name_or_path not in names:
+        raise ValueError(f"unknown object {name_or_path!r}; library: {', '.join(names)} "
+                         "(or give the path of a .toml file)")
+    res = resources.files("handsym") / "data" / "objects" / f"{name_or_path}.toml"
+    return parse_object(res.read_text(encoding="utf-8"), f"handsym/data/objects/"
+                                                         f"{name_or_path}.toml")
+
+
+class _Reader:
+    """Typed field access that raises :class:`ObjectFileError` naming the field."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def err(self, field, expected, got=None):
+        return ObjectFileError(self.source, field, expected, got)
+
+    def get(self, table, key, prefix, kind, required=True, default=None):
+        field = f"{prefix}{key}"
+        if key not in table:
+            if required:
+                raise self.err(field, f"{kind} (the field is missing)")
+            return default
+        v = table[key]
+        if kind.startswith("string"):
+            if not isinstance(v, str) or not v:
+                raise self.err(field, "a non-empty string", v)
+            return v
+        if kind.startswith("positive number"):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+                    or v <= 0:
+                raise self.err(field, kind, v)
+            return float(v)
+        if kind.startswith("number"):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise self.err(field, kind, v)
+            return float(v)
+        if kind.startswith("3-vector"):
+            if (not isinstance(v, list) or len(v) != 3
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                               and math.isfinite(x) for x in v)):
+                raise self.err(field, kind, v)
+            return tuple(float(x) for x in v)
+        if kind.startswith("2-vector"):
+            if (not isinstance(v, list) or len(v) != 2
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                               for x in v)):
+                raise self.err(field, kind, v)
+            return tuple(float(x) for x in v)
+        if kind.startswith("list of strings"):
+            if not isinstance(v, list) or not v or not all(isinstance(x, str) and x for x in v):
+                raise self.err(field, kind, v)
+            if len(set(v)) != len(v):
+                raise self.err(field, kind + " without repeats", v)
+            return tuple(v)
+        if kind == "table":
+            if not isinstance(v, dict):
+                raise self.err(field, "a table", v)
+            return v
+        if kind == "array of tables":
+            if not isinstance(v, list) or not v or not all(isinstance(x, dict) for x in v):
+                raise self.err(field, "an array of tables ([[...]])", v)
+            return v
+        raise AssertionError(kind)
+
+
+_TOP_FIELDS = {"name", "description", "density", "temperature", "fragility", "tasks",
+               "initial_position", "final_position", "part", "decision", "grasp", "stability",
+               "weight_class"}
+
+
+def parse_object(text: str, source: str = "<string>") -> GraspObject:
+    """Build a :class:`GraspObject` from TOML text (``source`` names it in errors)."""
+    r = _Reader(source)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ObjectFileError(source, "(syntax)", f"valid TOML ({exc})") from None
+    unknown = sorted(set(data) - _TOP_FIELDS)
+    if unknown:
+        raise r.err(unknown[0], f"one of the known fields: {', '.join(sorted(_TOP_FIELDS))}")
+    name = r.get(data, "name", "", "string")
+    description = r.get(data, "description", "", "string", required=False, default=name)
+    density = r.get(data, "density", "", "positive number (g/cm³)")
+    temperature = r.get(data, "temperature", "", "string", required=False)
+    fragility = r.get(data, "fragility", "", "string", required=False)
+    weight_class = r.get(data, "weight_class", "", "string", required=False)
+    tasks = r.get(data, "tasks", "", "list of strings (the tasks the object affords)")
+    initial = r.get(data, "initial_position", "", "3-vector of mm", required=False,
+                    default=(0.0, 0.0, 0.0))
+    final = r.get(data, "final_position", "", "3-vector of mm", required=False, default=initial)
+
+    parts = {}
+    for k, t in enumerate(r.get(data, "part", "", "array of tables")):
+        part = _parse_part(r, t, f"part[{k}].")
+        if part.name in parts:
+            raise r.err(f"part[{k}].name", "a part name not used before", part.name)
+        parts[part.name] = part
+
+    dec = r.get(data, "decision", "", "table")
+    decision = _parse_decision(r, dec, tasks)
+    for attr, value in (("temperature", temperature), ("weight", weight_class)):
+        if value is not None and attr in decision.encoding \
+                and value not in decision.encoding[attr]:
+            field = "weight_class" if attr == "weight" else attr
+            raise r.err(field, f"one of {', '.join(decision.encoding[attr])}", value)
+
+    gtab = r.get(data, "grasp", "", "table")
+    grasps = {}
+    for g in decision.grasp_types:
+        if g not in gtab:
+            raise r.err(f"grasp.{g}", f"a [grasp.{g}] table (the decision can choose '{g}')")
+    for g, t in gtab.items():
+        if not isinstance(t, dict):
+            raise r.err(f"grasp.{g}", "a table", t)
+        grasps[g] = _parse_grasp(r, g, t, parts)
+
+    stab = None
+    if "stability" in data:
+        st = r.get(data, "stability", "", "table")
+        stab = StabilitySpec(r.get(st, "base_radius", "stability.", "positive number (mm)"),
+                             r.get(st, "push_force", "stability.", "positive number (N)"))
+
+    return GraspObject(name, description, source, MappingProxyType(parts), density,
+                       temperature, fragility, tasks, _frozen(initial), _frozen(final),
+                       decision, MappingProxyType(grasps), stab, weight_class)
+
+
+def _frozen(v):
+    a = np.array(v, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _parse_part(r: _Reader, t: dict, prefix: str) -> Part:
+    name = r.get(t, "name", prefix, "string")
+    shape = r.get(t, "shape", prefix, "string")
+    if shape not in SHAPES:
+        raise r.err(f"{prefix}shape", f"one of {', '.join(SHAPES)}", shape)
+    allowed = set(SHAPE_FIELDS[shape]) | {"name", "shape", "center", "axis", "x_axis", "rho"}
+    if shape == "torus":
+        allowed.add("arc_deg")
+    extra = sorted(set(t) - allowed)
+    if extra:
+        raise r.err(f"{prefix}{extra[0]}", f"a field of a {shape}: {', '.join(sorted(allowed))}")
+    center = np.array(r.get(t, "center", prefix, "3-vector of mm", required=False,
+                            default=(0.0, 0.0, 0.0)))
+    axis = r.get(t, "axis", prefix, "3-vector (direction)", required=False,
+                 default=(0.0, 0.0, 1.0))
+    x_axis = r.get(t, "x_axis", prefix, "3-vector (direction)", required=False)
+    if np.linalg.norm(axis) < 1e-12:
+        raise r.err(f"{prefix}axis", "a non-zero direction", list(axis))
+    if x_axis is not None and np.linalg.norm(np.cross(axis, x_axis)) < 1e-9:
+        raise r.err(f"{prefix}x_axis", "a direction not parallel to the axis", list(x_axis))
+    rot = frame_from_axis(axis, x_axis)
+    kw = {}
+    for f in SHAPE_FIELDS[shape]:
+        if f == "extent":
+            e = r.get(t, f, prefix, "3-vector of positive mm")
+            if min(e) <= 0:
+                raise r.err(f"{prefix}{f}", "3-vector of positive mm", list(e))
+            kw[f] = e
+        else:
+            kw[f] = r.get(t, f, prefix, "positive number (mm)")
+    if shape == "torus":
+        if kw["minor_radius"] >= kw["major_radius"]:
+            raise r.err(f"{prefix}minor_radius", "less than major_radius",
+                        kw["minor_radius"])
+        arc = r.get(t, "arc_deg", prefix, "positive number (degrees, at most 360)",
+                    required=False, default=360.0)
+        if arc > 360.0:
+            raise r.err(f"{prefix}arc_deg", "positive number (degrees, at most 360)", arc)
+        kw["arc"] = math.radians(arc)
+    prim = SHAPES[shape](center=_frozen(center), rotation=_frozen(rot), **kw)
+    default_rho = kw.get("radius", kw.get("major_radius", prim.size / 2))
+    rho = r.get(t, "rho", prefix, "positive number (mm)", required=False, default=default_rho)
+    return Part(name, prim, rho)
+
+
+def _parse_decision(r: _Reader, dec: dict, tasks) -> DecisionNetwork:
+    enc_t = r.get(dec, "encoding", "decision.", "table")
+    encoding = {}
+    for attr, table in enc_t.items():
+        field = f"decision.encoding.{attr}"
+        if attr not in ATTRIBUTES:
+            raise r.err(field, f"an attribute name: {', '.join(ATTRIBUTES)}")
+        if not isinstance(table, dict) or not table:
+            raise r.err(field, "a table of value = +1 / -1", table)
+        for v, code in table.items():
+            if isinstance(code, bool) or code not in (1, -1):
+                raise r.err(f"{field}.{v}", "+1 or -1 (the thesis's input coding)", code)
+        encoding[attr] = {v: float(c) for v, c in table.items()}
+    if "task" in encoding:
+        missing = [t for t in tasks if t not in encoding["task"]]
+        if missing:
+            raise r.err("decision.encoding.task", f"a code for every task (missing: "
+                        f"{', '.join(missing)})")
+    default = r.get(dec, "default", "decision.", "string (the grasp type when no "
+                                                 "perceptron fires)")
+    perceptrons = []
+    for k, t in enumerate(dec.get("perceptron", [])):
+        prefix = f"decision.perceptron[{k}]."
+        if not isinstance(t, dict):
+            raise r.err(f"decision.perceptron[{k}]", "a table", t)
+        g = r.get(t, "grasp", prefix, "string")
+        w = t.get("weights")
+        if (not isinstance(w, list) or len(w) != len(ATTRIBUTES)
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                           and math.isfinite(x) for x in w)):
+            raise r.err(f"{prefix}weights", f"a list of {len(ATTRIBUTES)} numbers, one per "
+                        f"attribute ({', '.join(ATTRIBUTES)})", w)
+        used = [ATTRIBUTES[i] for i, x in enumerate(w) if x != 0 and ATTRIBUTES[i] not in
+                encoding]
+        if used:
+            raise r.err(f"{prefix}weights", f"zero weight for attributes without an encoding "
+                        f"({', '.join(used)})", w)
+        b = r.get(t, "bias", prefix, "number", required=False, default=0.0)
+        act = r.get(t, "activation", prefix, "string", required=False, default="hardlim")
+        if act not in ACTIVATIONS:
+            raise r.err(f"{prefix}activation", f"one of {', '.join(ACTIVATIONS)}", act)
+        perceptrons.append(Perceptron(g, tuple(float(x) for x in w), b, act))
+    types = [p.grasp for p in perceptrons] + [default]
+    if len(set(types)) != len(types):
+        raise r.err("decision", "each grasp type decided by one perceptron or the default",
+                    types)
+    return DecisionNetwork(encoding, tuple(perceptrons), default)
+
+
+_GRASP_FIELDS = {"part", "action", "method", "at", "fingers_along", "fingers", "heavy_action",
+                 "heavy_method",
+                 "alpha_deg", "beta_deg", "standoff", "height", "depth", "clearance"}
+
+
+def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
+    prefix = f"grasp.{g}."
+    extra = sorted(set(t) - _GRASP_FIELDS)
+    if extra:
+        raise r.err(prefix + extra[0], f"a grasp field: {', '.join(sorted(_GRASP_FIELDS))}")
+    part = r.get(t, "part", prefix, "string")
+    if part not in parts:
+        raise r.err(prefix + "part", f"the name of a part: {', '.join(parts)}", part)
+    actions = {}
+    for key in ("action", "heavy_action"):
+        a = r.get(t, key, prefix, "string", required=(key == "action"))
+        if a is not None:
+            try:
+                if len(a) == 2:
+                    ActionKind(a)
+                else:
+                    Action.parse(a)
+            except ValueError as exc:
+                raise r.err(prefix + key, f"an elementary action (PL, PS, PI, PG, PH, TO, "
+                            f"optionally numbered): {exc}", a) from None
+        actions[key] = a
+    method = r.get(t, "method", prefix, "string")
+    if method not in METHODS:
+        raise r.err(prefix + "method", f"one of {', '.join(METHODS)}", method)
+    heavy_method = r.get(t, "heavy_method", prefix, "string", required=False)
+    if heavy_method is not None and heavy_method not in METHODS:
+        raise r.err(prefix + "heavy_method", f"one of {', '.join(METHODS)}", heavy_method)
+    at = r.get(t, "at", prefix, "2-vector (u, v) on the part", required=False,
+               default=(0.0, 0.0))
+    along = r.get(t, "fingers_along", prefix, "3-vector (direction)")
+    if np.linalg.norm(along) < 1e-12:
+        raise r.err(prefix + "fingers_along", "a non-zero direction", list(along))
+    fingers = r.get(t, "fingers", prefix, "list of strings", required=False)
+    if fingers is not None:
+        from handsym.model import FINGER_NAMES
+
+        bad = [f for f in fingers if f not in FINGER_NAMES]
+        if bad:
+            raise r.err(prefix + "fingers", f"finger names ({', '.join(FINGER_NAMES)})", bad)
+    opts = {}
+    for k in ("alpha_deg", "beta_deg", "standoff", "height", "depth", "clearance"):
+        if k in t:
+            opts[k] = r.get(t, k, prefix, "number")
+    return GraspSpec(g, part, actions["action"], method, at, along, fingers,
+                     actions["heavy_action"], heavy_method, MappingProxyType(opts))

@@ -1,0 +1,273 @@
+"""The grasping flowchart of thesis Figure 5.7 as one function, :func:`plan`.
+
+object -> task -> decision (perceptrons) -> stability -> hands and fingers -> wrist pose
+(x_w = A x_c) -> reachability -> contact targets -> joint angles of every hand -> checks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from handsym.grasp import synthesis
+from handsym.grasp.objects import GraspObject, load_object
+from handsym.grasp.rules import Action, ActionKind, finger_number, hands_needed
+from handsym.grasp.stability import TippingCheck, tipping_check
+from handsym.grasp.synthesis import Contact, GraspError, HandGrasp
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The outcome of :func:`plan` (world frame, mm, rad).
+
+    ``q``, ``wrist_pose`` and ``contacts`` are the first (right) hand's; ``hand_grasps``
+    holds every hand. When ``reachable`` is False the object is out of reach of the fixed
+    wrist: ``q`` is None and ``wrist_correction`` (mm, world) says how far and in which
+    direction the wrist must move.
+    """
+
+    object: str
+    task: str
+    attributes: dict
+    grasp: str  #: the decision's grasp type (e.g. "handle")
+    part: str
+    action: str  #: e.g. "PH3", "PG"
+    hands: int
+    fingers: tuple[str, ...]
+    reachable: bool
+    wrist_pose: np.ndarray | None
+    q: np.ndarray | None
+    contacts: tuple[Contact, ...]
+    explanation: str
+    hand_grasps: tuple[HandGrasp, ...] = field(default=(), repr=False)
+    wrist_correction: np.ndarray | None = None
+    wrist_from_com: np.ndarray | None = field(default=None, repr=False)  #: A of eq. 5.8
+    stability: TippingCheck | None = None
+
+    def to_dict(self) -> dict:
+        def arr(a):
+            return None if a is None else np.round(np.asarray(a, dtype=float), 4).tolist()
+
+        return {
+            "object": self.object, "task": self.task, "attributes": self.attributes,
+            "grasp": self.grasp, "part": self.part, "action": self.action, "hands": self.hands,
+            "fingers": list(self.fingers), "reachable": self.reachable,
+            "wrist_correction_mm": arr(self.wrist_correction),
+            "explanation": self.explanation,
+            "hand": [{
+                "side": hg.side, "wrist_pose": arr(hg.object_T_wrist),
+                "q_deg": arr(np.degrees(hg.q)),
+                "contacts": [{"finger": c.finger, "segment": c.segment,
+                              "target_mm": arr(c.target), "achieved_mm": arr(c.achieved),
+                              "distance_mm": round(c.distance, 4)} for c in hg.contacts],
+            } for hg in self.hand_grasps],
+        }
+
+
+def _attributes(obj: GraspObject, task: str, given: dict) -> dict:
+    enc = obj.decision.encoding
+    attrs = {}
+    if "task" in enc:
+        attrs["task"] = task
+    defaults = {"temperature": obj.temperature, "weight": obj.weight_class,
+                "fragility": obj.fragility}
+    for k, v in defaults.items():
+        if k in enc and v is not None and v in enc[k]:
+            attrs[k] = v
+    for k, v in given.items():
+        if v is None:
+            continue
+        if k not in enc:
+            raise ValueError(f"attribute {k!r} is not an input of the {obj.name}'s decision; "
+                             f"its inputs: {', '.join(enc) or 'none'}")
+        attrs[k] = v
+    return attrs
+
+
+def _action(obj, spec, part, heavy: bool) -> Action:
+    text = spec.heavy_action if (heavy and spec.heavy_action) else spec.action
+    if len(text) > 2:
+        return Action.parse(text)
+    kind = ActionKind(text)
+    if kind in (ActionKind.PRECISION_HANDLING, ActionKind.PINCH):
+        return Action(kind, finger_number(part.rho))
+    if kind is ActionKind.PULL:
+        return Action(kind, 4)  # Section 5.7: "we always use five fingers, similar to pulling"
+    if kind is ActionKind.PUSH:
+        return Action(kind, 5)
+    return Action(kind)
+
+
+def _stability(obj, spec, part, action) -> TippingCheck | None:
+    if obj.stability is None or action.kind not in (ActionKind.TOUCH, ActionKind.PULL,
+                                                    ActionKind.PUSH, ActionKind.PINCH):
+        return None
+    height = float(part.shape.point(*spec.at)[2])
+    return tipping_check(obj.weight, obj.stability.base_radius, float(obj.center_of_mass[2]),
+                         obj.stability.push_force, max(height, 1e-6))
+
+
+def _antipodal(spec, part):
+    u, v = spec.at
+    if part.shape.kind == "sphere":
+        return replace(spec, at=(u + math.pi, math.pi - v))
+    return replace(spec, at=(u + math.pi, v))
+
+
+def _translate(T, t):
+    M = np.array(T, dtype=float)
+    M[:3, 3] += t
+    return M
+
+
+def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Plan:
+    """Plan the grasp of ``obj`` (a :class:`GraspObject` or a library name) for ``task``.
+
+    ``attributes`` are the decision's inputs by name (``temperature="hot"``,
+    ``weight="heavy"``); the object's own values are the defaults. With ``place_wrist``
+    (default) the wrist is put where the grasp needs it; with ``place_wrist=False`` the
+    hand's current ``wrist_pose`` is kept and the plan says whether the object is within
+    reach, and if not, how far the wrist must move.
+
+    Raises ``ValueError`` for an unknown task or attribute and :class:`GraspError` when no
+    grasp can be synthesised without penetrating the object or leaving the joint limits.
+    """
+    if isinstance(obj, str):
+        obj = load_object(obj)
+    if not isinstance(obj, GraspObject):
+        raise ValueError(f"obj must be a GraspObject or a library name, got {obj!r}")
+    if task not in obj.tasks:
+        raise ValueError(f"unknown task {task!r} for the {obj.name}; it affords: "
+                         f"{', '.join(obj.tasks)}")
+    steps = [f"object: {obj.name} ({obj.description}); W = V·γ = {obj.weight:.2f} N"]
+    attrs = _attributes(obj, task, attributes)
+    steps.append("task: " + task + "; attributes: "
+                 + (", ".join(f"{k} = {v}" for k, v in attrs.items()) or "none"))
+    z = obj.decision.encode(**attrs)
+    decision = obj.decision.decide(z)
+    steps.append(f"decision: z = {[int(x) if x == int(x) else x for x in z[:3]]}…; "
+                 f"{decision.explain()} -> grasp '{decision.grasp}'")
+
+    order = list(obj.decision.grasp_types) + [g for g in obj.grasps
+                                              if g not in obj.decision.grasp_types]
+    candidates = [decision.grasp] + [g for g in order if g != decision.grasp]
+    heavy = attrs.get("weight") in ("heavy",)
+    chosen = None
+    stab = None
+    for g in candidates:
+        spec = obj.grasps[g]
+        part = obj.parts[spec.part]
+        action = _action(obj, spec, part, heavy)
+        if g != decision.grasp:
+            first = _action(obj, obj.grasps[decision.grasp],
+                            obj.parts[obj.grasps[decision.grasp].part], heavy)
+            if action.kind is not first.kind:
+                continue
+        check = _stability(obj, spec, part, action)
+        if check is not None and not check.stays:
+            steps.append(f"stability: {str(action)} on the {part.name}: {check.verdict}; "
+                         "refused")
+            continue
+        if check is not None:
+            steps.append(f"stability: {str(action)} on the {part.name}: {check.verdict}")
+        chosen, stab = (g, spec, part, action), check
+        break
+    if chosen is None:
+        raise GraspError(f"every {obj.name} grasp for task {task!r} would tip it over: "
+                         + "; ".join(steps[-1:]))
+    g, spec, part, action = chosen
+    D = part.shape.size
+    n_hands = hands_needed(D, hand.hl)
+    steps.append(f"hands: D = {D:g} mm {'>' if n_hands == 2 else '<='} HL = {hand.hl:g} mm "
+                 f"-> {n_hands} hand{'s' if n_hands == 2 else ''}")
+    fingers = tuple(spec.fingers) if spec.fingers else action.fingers
+    rule = ""
+    if action.kind in (ActionKind.PRECISION_HANDLING, ActionKind.PINCH) and len(spec.action) == 2:
+        rule = f" (ρ = {part.rho:g} mm -> {action.n} finger{'s' if action.n > 1 else ''} and the thumb)"
+    steps.append(f"action: {action}{rule}; fingers: {', '.join(fingers)}")
+
+    use_heavy = heavy and spec.heavy_action is not None
+    method = synthesis.METHODS[spec.heavy_method if use_heavy and spec.heavy_method
+                               else spec.method]
+    hands = [hand]
+    specs = [spec]
+    if n_hands == 2:
+        from handsym.hand import Hand
+
+        other = "left" if hand.side == "right" else "right"
+        hands.append(Hand(hand.hl, hand.hb, preset=hand.preset, side=other))
+        specs.append(_antipodal(spec, part))
+    grasps = []
+    for h, s in zip(hands, specs):
+        hg = method(h, obj, s, part, fingers, side=h.side)
+        synthesis.check_grasp(obj, h, hg)
+        grasps.append(hg)
+    for hg in grasps:
+        steps.extend(hg.notes)
+
+    world_T_obj = np.eye(4)
+    world_T_obj[:3, 3] = obj.initial_position
+    com_T_wrist = _translate(grasps[0].object_T_wrist, -obj.center_of_mass)
+    ideal = world_T_obj @ grasps[0].object_T_wrist
+    correction = None
+    reachable = True
+    if not place_wrist:
+        current = hand.wrist_pose
+        moved = current[:3, 3] - ideal[:3, 3]
+        turned = math.degrees(math.acos(np.clip((np.trace(current[:3, :3].T @ ideal[:3, :3])
+                                                 - 1) / 2, -1, 1)))
+        # reachability first: the targets seen from the wrist where it is now
+        obj_T_cur = np.linalg.inv(world_T_obj) @ current
+        far = []
+        for c in grasps[0].contacts:
+            pw = np.linalg.solve(obj_T_cur, np.append(c.target, 1.0))[:3]
+            ok, dist = _reachable(hand, c.finger, pw)
+            if not ok:
+                far.append((c.finger, dist))
+        if far or turned > 1.0:
+            reachable = False
+            correction = ideal[:3, 3] - current[:3, 3]
+            what = ", ".join(f"{f} {d:.0f} mm" for f, d in far) or "orientation"
+            steps.append(f"reachability: from the current wrist the contacts are out of reach "
+                         f"({what}); move the wrist {np.linalg.norm(correction):.0f} mm "
+                         f"along {np.round(correction / max(np.linalg.norm(correction), 1e-9), 3).tolist()} "
+                         f"and turn it {turned:.0f}°")
+        else:
+            steps.append(f"reachability: the wrist is {np.linalg.norm(moved):.1f} mm from the "
+                         "grasp pose: within reach")
+    else:
+        steps.append("reachability: the wrist is placed for the grasp (x_w = A x_c)")
+
+    world_grasps = tuple(HandGrasp(hg.side, world_T_obj @ hg.object_T_wrist, hg.q,
+                                   tuple(c.moved(world_T_obj) for c in hg.contacts), hg.notes)
+                         for hg in grasps)
+    if reachable:
+        worst = max((c.distance for hg in grasps for c in hg.contacts), default=0.0)
+        steps.append(f"grasp: all 25 angles of {n_hands} hand{'s' if n_hands > 1 else ''} "
+                     f"within limits; {sum(len(hg.contacts) for hg in grasps)} contacts on the "
+                     f"surface (worst {worst:.3f} mm)")
+    first = world_grasps[0]
+    return Plan(obj.name, task, attrs, g, part.name, str(action), n_hands, fingers, reachable,
+                first.object_T_wrist if reachable else None, first.q if reachable else None,
+                first.contacts if reachable else (), "\n".join(steps),
+                world_grasps if reachable else (), correction, com_T_wrist, stab)
+
+
+def _reachable(hand, finger, point_wrist) -> tuple[bool, float]:
+    """Is ``point_wrist`` (wrist frame, mm) in the finger's workspace? (bool, distance mm)."""
+    if hasattr(hand, "reachable"):
+        try:
+            ok, d = hand.reachable(finger, point_wrist)
+            return bool(ok), float(d)
+        except (TypeError, ValueError):
+            pass
+    base = hand.base_transform(finger)[:3, 3]
+    gap = float(np.linalg.norm(point_wrist - base)) - synthesis.finger_reach(hand, finger)
+    if gap > 0:
+        return False, gap
+    from handsym.grasp.ik import solve_finger
+
+    sol = solve_finger(hand, finger, point_wrist, tol=0.5)
+    return sol.distance < 0.5, sol.distance

@@ -1,0 +1,580 @@
+"""Grasp synthesis: wrist pose from the object, contact targets, whole-hand joint angles.
+
+Everything here works in the object frame (mm); the planner moves results to the world.
+
+* Hand orientation (eqs. 5.5-5.7): the palm's outward normal is ``N_H = ε N_o`` with
+  ``ε = -1``, the palm facing the surface: the wrist's z axis (dorsal) is the part's outward
+  normal ``N_o`` at the grasp point ``X(u, v)`` (eq. 5.4), its y axis (toward the fingers) the
+  grasp's ``fingers_along`` made orthogonal to it. A pinch turns the thumb side (-x) toward
+  the face instead.
+* Hand position (eq. 5.8): ``x_w = A x_c``; ``A`` (``object_T_wrist``, 4×4) places the wrist
+  so that the grasp point sits at a point of the hand chosen by the method.
+* Methods: ``sphere_precision`` (Figures 6.2-6.3: fingertips on the equator at α, β),
+  ``wrap`` (Figure 6.1: each finger closes joint by joint until its phalanges touch: the
+  circular movement of a power grasp), ``spread`` (fingertips on the surface points nearest
+  a cupped hand), ``pinch`` (thumb and fingers on opposite faces) and ``touch`` (the index).
+* Contacts are the skeleton's points (the model's fingertip is the end of the distal
+  segment; the thesis puts that point itself on the surface). A segment that enters the
+  object by more than ``PENETRATION_TOL`` or an angle outside its limits is an error
+  (:class:`GraspError`), never a result.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from handsym.grasp.ik import _seeds, finger_reach, solve_finger
+from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
+
+CONTACT_TOL = 0.5  #: mm: a contact is on the surface within this
+PENETRATION_TOL = 0.5  #: mm: how deep a segment may dip into the object
+#: The thesis's index target for the ρ = 27.5 mm ball (Section 6.2, HL = 200 mm; z sign per
+#: SPEC §10 misprint 4), scaled by HL / 200 for other hands.
+THESIS_BALL_INDEX = np.array([-11.22, 152.341, -77.4])
+SAMPLES_PER_SEGMENT = 24
+
+
+class GraspError(ValueError):
+    """The grasp cannot be made as asked (penetration, a finger out of reach, limits)."""
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One finger's contact: the target on the surface and the point the finger reached (mm)."""
+
+    finger: str
+    segment: str  #: "distal", "middle", "proximal", "metacarpal"
+    target: np.ndarray
+    achieved: np.ndarray
+    side: str = "right"
+
+    @property
+    def distance(self) -> float:
+        return float(np.linalg.norm(self.achieved - self.target))
+
+    def moved(self, T) -> Contact:
+        R, t = T[:3, :3], T[:3, 3]
+        return Contact(self.finger, self.segment, R @ self.target + t, R @ self.achieved + t,
+                       self.side)
+
+
+@dataclass(frozen=True)
+class HandGrasp:
+    """One hand's grasp in the object frame: ``object_T_wrist`` (A), angles, contacts."""
+
+    side: str
+    object_T_wrist: np.ndarray
+    q: np.ndarray
+    contacts: tuple[Contact, ...]
+    notes: tuple[str, ...] = field(default=())
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers
+# --------------------------------------------------------------------------------------------
+
+def rotation(z_axis, y_hint) -> np.ndarray:
+    z = np.asarray(z_axis, dtype=float)
+    z = z / np.linalg.norm(z)
+    y = np.asarray(y_hint, dtype=float)
+    y = y - z * (y @ z)
+    if np.linalg.norm(y) < 1e-9:
+        raise GraspError("fingers_along is parallel to the surface normal at the grasp point; "
+                         "give a direction along the surface")
+    y = y / np.linalg.norm(y)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def pose(R, o) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, o
+    return T
+
+
+def segment_names(finger: str) -> tuple[str, ...]:
+    return FINGERS[finger].segments
+
+
+def chains(hand, q, T) -> dict[str, np.ndarray]:
+    """Per finger the skeleton points base -> joints -> fingertip (k, 3) in the object frame
+    (``T`` = object_T_wrist), coincident points dropped."""
+    fr = hand.frames(q)
+    out = {}
+    for f in FINGER_NAMES:
+        pts = [P[:3, 3] for P in fr[f]]
+        keep = [pts[0]]
+        for p in pts[1:]:
+            if np.linalg.norm(p - keep[-1]) > 1e-9:
+                keep.append(p)
+        P = np.array(keep)
+        out[f] = P @ T[:3, :3].T + T[:3, 3]
+    return out
+
+
+def sample_chain(P, n=SAMPLES_PER_SEGMENT) -> np.ndarray:
+    s = np.linspace(0.0, 1.0, n)[:, None]
+    return np.concatenate([P[k] + s * (P[k + 1] - P[k]) for k in range(len(P) - 1)])
+
+
+def penetrations(obj, hand, q, T) -> list[tuple[str, str, float]]:
+    """Segments that enter the object deeper than PENETRATION_TOL: (finger, segment, depth)."""
+    bad = []
+    for f, P in chains(hand, q, T).items():
+        names = segment_names(f)
+        for k in range(len(P) - 1):
+            pts = sample_chain(P[k:k + 2])
+            d = float(obj.signed_distance(pts).min())
+            if d < -PENETRATION_TOL:
+                bad.append((f, names[min(k, len(names) - 1)], -d))
+    return bad
+
+
+def check_grasp(obj, hand, hg: HandGrasp) -> None:
+    """Raise :class:`GraspError` for penetration, limits or a contact off the surface."""
+    lim = hand.check_limits(hg.q, tol=1e-9)
+    if not lim.ok:
+        raise GraspError(f"joint angles outside their limits: {lim}")
+    pen = penetrations(obj, hand, hg.q, hg.object_T_wrist)
+    if pen:
+        f, s, d = max(pen, key=lambda x: x[2])
+        raise GraspError(f"the {hand.side} {f}'s {s} segment penetrates the object by "
+                         f"{d:.1f} mm")
+    for c in hg.contacts:
+        if c.distance > CONTACT_TOL:
+            raise GraspError(f"the {c.finger} does not reach its contact: {c.distance:.1f} mm "
+                             "away")
+
+
+_CLOUDS: dict = {}
+
+
+def workspace_cloud(hand, finger: str, n: int = 8000) -> np.ndarray:
+    """(n, 3) fingertip positions (wrist frame, mm) of random postures within the limits:
+    a quick pre-filter of where a finger can reach (cached per hand)."""
+    return _cloud(hand, n)[1][:, FINGER_NAMES.index(finger)]
+
+
+def _cloud(hand, n: int = 8000):
+    key = (hand.hl, hand.hb, hand.preset, hand.side, n)
+    if key not in _CLOUDS:
+        Q = hand.random_postures(n, rng=12345)
+        _CLOUDS[key] = (Q, hand.fingertips(Q))
+    return _CLOUDS[key]
+
+
+def _near_surface(shape, T, cloud, tol=6.0) -> bool:
+    pts = cloud @ T[:3, :3].T + T[:3, 3]
+    return bool((np.abs(shape.signed_distance(pts)) < tol).any())
+
+
+def _cloud_seeds(hand, finger, shape, T, k=8) -> np.ndarray:
+    """The finger's angles of the sampled postures whose fingertips lie nearest the surface."""
+    Q, tips = _cloud(hand)
+    pts = tips[:, FINGER_NAMES.index(finger)] @ T[:3, :3].T + T[:3, 3]
+    best = np.argsort(np.abs(shape.signed_distance(pts)))[:k]  # noqa: E501
+    return Q[best][:, list(hand.finger_joints(finger))]
+
+
+def _q_with(hand, q, finger, qf) -> np.ndarray:
+    q = np.array(q, dtype=float)
+    q[list(hand.finger_joints(finger))] = qf
+    return q
+
+
+def _free_posture(hand, obj, q, T, finger) -> np.ndarray:
+    """A finger not in the grasp: neutral, else flexed, else extended; the first that clears."""
+    idx = list(hand.finger_joints(finger))
+    lo, hi = hand.joint_limits[idx, 0], hand.joint_limits[idx, 1]
+    options = [hand.neutral_posture[idx], np.clip(lo + 0.85 * (hi - lo), lo, hi),
+               np.clip(np.zeros(len(idx)), lo, hi)]
+    for qf in options:
+        qq = _q_with(hand, q, finger, qf)
+        if not [p for p in penetrations(obj, hand, qq, T) if p[0] == finger]:
+            return qq
+    raise GraspError(f"the {finger} (not in the grasp) cannot be kept out of the object")
+
+
+def _tip_contacts(hand, q, T, targets, side) -> list[Contact]:
+    tips = hand.fingertips(q) @ T[:3, :3].T + T[:3, 3]
+    return [Contact(f, "distal", np.asarray(targets[f]), tips[FINGER_NAMES.index(f)], side)
+            for f in targets]
+
+
+def _solve_tips(hand, T, targets_obj) -> tuple[np.ndarray, dict]:
+    """IK of each finger to its target (object frame); returns q and the distances left."""
+    q = hand.neutral_posture.copy()
+    Tinv = np.linalg.inv(T)
+    left = {}
+    for f, p in targets_obj.items():
+        pw = Tinv[:3, :3] @ p + Tinv[:3, 3]
+        base = hand.base_transform(f)[:3, 3]
+        if np.linalg.norm(pw - base) > finger_reach(hand, f) + 1e-6:
+            left[f] = float(np.linalg.norm(pw - base) - finger_reach(hand, f))
+            continue
+        sol = solve_finger(hand, f, pw, tol=1e-2)
+        q = _q_with(hand, q, f, sol.q)
+        if sol.distance > 1e-2:
+            left[f] = sol.distance
+    return q, left
+
+
+# --------------------------------------------------------------------------------------------
+# Methods
+# --------------------------------------------------------------------------------------------
+
+def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """Figures 6.2-6.3: thumb and fingers on the sphere's equator, parallel to the palm.
+
+    The index sits at angle α from the wrist's +y axis (toward the ulna), the thumb opposite
+    it, the other fingers spread evenly up to α + β; fingers not in the grasp keep the
+    neutral posture. The sphere is placed so that the index target is the thesis's
+    (Section 6.2, scaled by HL / 200).
+    """
+    rho = float(part.shape.radius)
+    a = math.radians(spec.options.get("alpha_deg", 0.0))
+    b = math.radians(spec.options.get("beta_deg", 60.0))
+    others = [f for f in fingers if f != "thumb"]
+    if not others or others[0] != "index":
+        raise GraspError("a sphere precision grasp needs the index among its fingers")
+    u = lambda ang: np.array([math.sin(ang), math.cos(ang), 0.0])  # noqa: E731
+    p_index = THESIS_BALL_INDEX * hand.hl / 200.0
+    if hand.side == "left":
+        p_index = p_index * np.array([-1.0, 1.0, 1.0])
+    mirror = np.array([-1.0, 1.0, 1.0]) if hand.side == "left" else np.ones(3)
+    c_w = p_index - rho * u(a) * mirror
+    angles = [a] if len(others) == 1 else list(np.linspace(a, a + b, len(others)))
+    targets_w = {f: c_w + rho * u(ang) * mirror for f, ang in zip(others, angles)}
+    if "thumb" in fingers:
+        targets_w["thumb"] = c_w - rho * u(a) * mirror
+    N = part.shape.normal(*spec.at)
+    R = rotation(N, spec.fingers_along)
+    # The thesis's placement first, then the nearest placements of the sphere's centre in
+    # the wrist frame whose targets every finger's workspace contains.
+    offsets = [np.zeros(3)] + sorted(
+        (np.array([dx, dy, dz]) for dx in np.arange(-40.0, 41.0, 5.0)
+         for dy in np.arange(-60.0, 41.0, 5.0) for dz in np.arange(0.0, 51.0, 5.0)),
+        key=lambda v: float(np.linalg.norm(v)))
+    clouds = {f: workspace_cloud(hand, f) for f in targets_w}
+    last, tried = None, 0
+    for off in offsets:
+        if not all(np.linalg.norm(clouds[f] - (p + off), axis=1).min() < 4.0
+                   for f, p in targets_w.items()):
+            continue
+        tried += 1
+        if tried > 12:
+            break
+        T = pose(R, part.shape.centroid - R @ (c_w + off))
+        targets = {f: R @ (p + off) + T[:3, 3] for f, p in targets_w.items()}
+        q, left = _solve_tips(hand, T, targets)
+        if left:
+            last = "fingers cannot reach the equator: " + ", ".join(
+                f"{f} {d:.1f} mm short" for f, d in left.items())
+            continue
+        try:
+            for f in FINGER_NAMES:
+                if f not in targets:
+                    q = _free_posture(hand, obj, q, T, f)
+            hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)))
+            check_grasp(obj, hand, hg)
+        except GraspError as exc:
+            last = str(exc)
+            continue
+        c_w = c_w + off
+        break
+    else:
+        raise GraspError(f"no placement of the sphere gives the precision grasp ({last})")
+    if tried > 12:
+        raise GraspError(f"no placement of the sphere gives the precision grasp ({last})")
+    moved = float(np.linalg.norm(off))
+    notes = (f"sphere precision grasp: ρ = {rho:g} mm, α = {math.degrees(a):g}°, "
+             f"β = {math.degrees(b):g}°; equator {abs(c_w[2]):.1f} mm below the palm plane; "
+             + ("the thesis's placement (Section 6.2)" if moved == 0 else
+                f"sphere moved {moved:.1f} mm from the thesis's placement (Section 6.2), "
+                "where not every fingertip reaches"),)
+    return HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)), notes)
+
+
+def _close_joint(hand, obj, q, T, finger, j, steps=48):
+    """Flex joint j (index into q) from its current angle until the finger's chain beyond it
+    first touches the object; returns the new q and whether it touched."""
+    lo, hi = hand.joint_limits[j]
+    start = q[j]
+    grid = np.linspace(start, hi, steps)
+    Q = np.repeat(q[None], steps, axis=0)
+    Q[:, j] = grid
+    k0 = list(hand.finger_joints(finger)).index(j)
+
+    def min_sd(Qs):
+        fr = hand.frames(Qs)[finger]  # (N, n+2, 4, 4)
+        pts = fr[:, k0 + 1:, :3, 3] @ T[:3, :3].T + T[:3, 3]  # the joint and beyond
+        out = []
+        for P in pts:
+            out.append(obj.signed_distance(sample_chain(P)).min())
+        return np.array(out)
+
+    d = min_sd(Q)
+    if d[0] < -PENETRATION_TOL:
+        return q, None  # already inside at the start: the placement is wrong
+    hit = np.nonzero(d <= 0.0)[0]
+    if len(hit) == 0:
+        q = q.copy()
+        q[j] = hi
+        return q, False
+    k = hit[0]
+    if k == 0:
+        return q, True
+    a, b = grid[k - 1], grid[k]
+    for _ in range(30):  # bisection on the first contact
+        m = 0.5 * (a + b)
+        qm = q.copy()
+        qm[j] = m
+        if min_sd(qm[None])[0] <= 0.0:
+            b = m
+        else:
+            a = m
+    q = q.copy()
+    q[j] = a
+    return q, True
+
+
+def _segment_contacts(hand, obj, q, T, finger, side) -> list[Contact]:
+    P = chains(hand, q, T)[finger]
+    names = segment_names(finger)
+    out = []
+    for k in range(len(P) - 1):
+        pts = sample_chain(P[k:k + 2], 200)
+        sd = obj.signed_distance(pts)
+        i = int(np.argmin(sd))
+        if sd[i] <= CONTACT_TOL / 2:
+            # target: the surface point under the achieved one
+            target = _closest_on_object(obj, pts[i])
+            out.append(Contact(finger, names[min(k, len(names) - 1)], target, pts[i], side))
+    return out
+
+
+def _closest_on_object(obj, p):
+    best, bd = None, np.inf
+    for part in obj.parts.values():
+        c = part.shape.closest_point(p)
+        d = abs(float(part.shape.signed_distance(p)))
+        if d < bd:
+            best, bd = c, d
+    return best
+
+
+def wrap(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """Figure 6.1: the palm against the part, each finger closing joint by joint.
+
+    Each flexion joint, from the proximal one out, turns until the phalanges beyond it touch
+    the object (the circular movement of a power grasp); ab/ad angles are kept at 0. The
+    thumb closes the same way from a palmar-abducted start.
+    """
+    N = part.shape.normal(*spec.at)
+    R = rotation(N, spec.fingers_along)
+    P0 = part.shape.point(*spec.at)
+    long = ("index", "middle", "ring", "small")
+    fr0 = hand.frames(hand.neutral_posture)
+    mcp = np.array([fr0[f][FINGERS[f].joints.index(f"{f}_mcp_flex") + 1, :3, 3] for f in long])
+    anchor = np.array([mcp[:, 0].mean(), mcp[:, 1].mean() - spec.options.get("depth", 10.0),
+                       -spec.options.get("standoff", 12.0)])
+    T = pose(R, P0 - R @ anchor)
+    q = np.zeros(25)
+    q = hand.clip_to_limits(q)
+    notes = []
+    for f in FINGER_NAMES:
+        if f not in fingers or f == "thumb":
+            continue
+        for j in hand.finger_joints(f):
+            if JOINT_NAMES[j].endswith("_flex") and "cmc" not in JOINT_NAMES[j]:
+                q, touched = _close_joint(hand, obj, q, T, f, j)
+                if touched is None:
+                    raise GraspError(f"the {f} starts inside the object: the palm is placed "
+                                     "too close (raise 'standoff')")
+    if "thumb" in fingers:
+        best = None
+        for abd in (60.0, 45.0, 30.0, 15.0):
+            qt = q.copy()
+            qt[JOINT_NAMES.index("thumb_cmc_abd")] = math.radians(abd)
+            touched_any = False
+            for name in ("thumb_cmc_flex", "thumb_mcp_flex", "thumb_ip_flex"):
+                qt, touched = _close_joint(hand, obj, qt, T, "thumb", JOINT_NAMES.index(name))
+                if touched is None:
+                    break
+                touched_any |= bool(touched)
+            if touched is None or not touched_any:
+                continue
+            if not [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"]:
+                best = qt
+                break
+        if best is None:
+            notes.append("the thumb finds no contact; it is left extended")
+        else:
+            q = best
+    for f in FINGER_NAMES:
+        if f not in fingers:
+            q = _free_posture(hand, obj, q, T, f)
+    contacts = []
+    for f in fingers:
+        contacts += _segment_contacts(hand, obj, q, T, f, side)
+    touching = sorted({c.finger for c in contacts}, key=FINGER_NAMES.index)
+    notes.append(f"fingers closed until contact; touching: {', '.join(touching) or 'none'}")
+    return HandGrasp(side, T, q, tuple(contacts), tuple(notes))
+
+
+def _cupped_tips(hand) -> np.ndarray:
+    return hand.fingertips(hand.neutral_posture)
+
+
+def _onto_surface(hand, finger, shape, T, iterations=100, obj=None):
+    """The finger's angles that put its fingertip on ``shape``'s surface: damped
+    least-squares steps toward the surface point nearest the current fingertip, from a few
+    starting postures at once; of those that arrive, the one nearest the neutral posture.
+    Returns (angles, surface point in the object frame, distance left in mm)."""
+    idx = list(hand.finger_joints(finger))
+    lo, hi = hand.joint_limits[idx, 0], hand.joint_limits[idx, 1]
+    Q = np.concatenate([_seeds(hand, finger), _cloud_seeds(hand, finger, shape, T)])
+    R, t = T[:3, :3], T[:3, 3]
+    for _ in range(iterations):
+        tip_o = hand.fingertip(finger, Q) @ R.T + t
+        E = (shape.closest_point(tip_o) - tip_o) @ R  # to the wrist frame
+        if np.linalg.norm(E, axis=1).min() < 1e-4:
+            break
+        J = hand.jacobian(finger, Q)
+        JJt = J @ J.transpose(0, 2, 1) + np.eye(3)
+        dq = np.einsum("sji,sj->si", J, np.linalg.solve(JJt, E[..., None])[..., 0])
+        nrm = np.linalg.norm(dq, axis=1, keepdims=True)
+        dq = dq * np.minimum(1.0, 0.2 / np.maximum(nrm, 1e-12))
+        Q = np.clip(Q + dq, lo, hi)
+    tip_o = hand.fingertip(finger, Q) @ R.T + t
+    cp = shape.closest_point(tip_o)
+    err = np.linalg.norm(cp - tip_o, axis=1)
+    ok = err < 1e-2
+    if obj is not None:
+        for k in np.nonzero(ok)[0]:  # a fingertip on the surface, reached from inside: no
+            fr = hand.frames(_q_with(hand, hand.neutral_posture, finger, Q[k]))[finger]
+            P = fr[:, :3, 3] @ R.T + t
+            if obj.signed_distance(sample_chain(P)).min() < -PENETRATION_TOL:
+                ok[k] = False
+    if ok.any():
+        k = int(np.argmin(np.where(ok, np.linalg.norm(Q - hand.neutral_posture[idx], axis=1),
+                                   np.inf)))
+    else:
+        k = int(np.argmin(err))
+    return Q[k].copy(), cp[k], float(err[k])
+
+
+def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """Fingertips on the surface around the part, the palm facing it (precision handling).
+
+    The palm faces the grasp point ``X(u, v)`` with the part's centroid under the centroid
+    of the fingertips; the palm's distance from the centroid is searched (nearest first from
+    ``standoff``) until every fingertip reaches the surface (each moved from the cupped
+    neutral posture onto its nearest surface point) without any segment entering the object.
+    """
+    N = part.shape.normal(*spec.at)
+    R = rotation(N, spec.fingers_along)
+    C = part.shape.centroid
+    tips = _cupped_tips(hand)
+    sel = [FINGER_NAMES.index(f) for f in fingers]
+    cx, cy = tips[sel, 0].mean(), tips[sel, 1].mean()
+    d0 = spec.options.get("standoff", 40.0)
+    last = None
+    cands = sorted(((d, dx, dy) for d in np.arange(0.0, 161.0, 10.0)
+                    for dx in (0.0, -15.0, 15.0, -30.0, 30.0, -45.0, -60.0)
+                    for dy in (0.0, -15.0, 15.0, -30.0, -45.0, -60.0)),
+                   key=lambda c: abs(c[0] - d0) + abs(c[1]) + abs(c[2]))
+    clouds = {f: workspace_cloud(hand, f) for f in fingers}
+    tried = 0
+    for d, dx, dy in cands:
+        T = pose(R, C - R @ np.array([cx + dx, cy + dy, -d]))
+        if not all(_near_surface(part.shape, T, clouds[f]) for f in fingers):
+            continue
+        tried += 1
+        if tried > 12:
+            break
+        q = hand.neutral_posture.copy()
+        targets, short = {}, {}
+        for f in fingers:
+            qf, target, err = _onto_surface(hand, f, part.shape, T, obj=obj)
+            q = _q_with(hand, q, f, qf)
+            targets[f] = target
+            if err > 1e-2:
+                short[f] = err
+        if short:
+            last = "fingers out of reach: " + ", ".join(f"{f} {v:.1f} mm" for f, v in short.items())
+            continue
+        try:
+            for f in FINGER_NAMES:
+                if f not in fingers:
+                    q = _free_posture(hand, obj, q, T, f)
+            hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)),
+                           (f"fingertips on the {part.name}; palm {d:g} mm from its centre",))
+            check_grasp(obj, hand, hg)
+            return hg
+        except GraspError as exc:
+            last = str(exc)
+    raise GraspError(f"no palm distance gives a grasp of the {part.name} ({last})")
+
+
+def _anchored(hand, obj, R, targets, fingers, anchors, side, what) -> HandGrasp:
+    """Fixed targets (object frame): try wrist placements putting their mean at each anchor
+    (a point of the wrist frame) until every finger reaches and nothing penetrates."""
+    centre = np.mean([targets[f] for f in fingers], axis=0)
+    last = None
+    for a in anchors:
+        T = pose(R, centre - R @ np.asarray(a, dtype=float))
+        q, left = _solve_tips(hand, T, targets)
+        if left:
+            last = "out of reach: " + ", ".join(f"{f} {v:.1f} mm" for f, v in left.items())
+            continue
+        try:
+            for f in FINGER_NAMES:
+                if f not in fingers:
+                    q = _free_posture(hand, obj, q, T, f)
+            hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)), (what,))
+            check_grasp(obj, hand, hg)
+            return hg
+        except GraspError as exc:
+            last = str(exc)
+    raise GraspError(f"no wrist placement gives the {what} ({last})")
+
+
+def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """The thumb on the face at ``X(u, v)``, the fingers on the opposite face (Figure 5.6)."""
+    N = part.shape.normal(*spec.at)
+    P0 = part.shape.point(*spec.at)
+    c = part.shape.centroid
+    P1 = P0 - 2.0 * ((P0 - c) @ N) * N
+    # the thumb side (-x of the wrist) toward the face's normal
+    y = np.asarray(spec.fingers_along, dtype=float)
+    y = y - N * (y @ N)
+    y /= np.linalg.norm(y)
+    x = -N
+    R = np.column_stack([x, y, np.cross(x, y)])
+    others = [f for f in fingers if f != "thumb"]
+    targets = {"thumb": P0}
+    for k, f in enumerate(others):
+        targets[f] = P1 + y * (-12.0 * k)  # further fingers below the first
+    anchors = [(x0, y0, z0) for z0 in (-30.0, -45.0, -60.0) for y0 in (100.0, 115.0, 85.0, 130.0)
+               for x0 in (-35.0, -50.0, -20.0)]
+    return _anchored(hand, obj, R, targets, fingers, anchors, side,
+                     f"pinch of the {part.name} between thumb and {', '.join(others)}")
+
+
+def touch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """The index fingertip on ``X(u, v)`` (Section 5.7: touch uses the index)."""
+    N = part.shape.normal(*spec.at)
+    R = rotation(N, spec.fingers_along)
+    P0 = part.shape.point(*spec.at)
+    tip = _cupped_tips(hand)[FINGER_NAMES.index("index")]
+    anchors = [tip + np.array([0.0, dy, dz]) for dz in (0.0, 10.0, -10.0, 20.0)
+               for dy in (0.0, -15.0, 10.0)]
+    return _anchored(hand, obj, R, {"index": P0}, ["index"], anchors, side,
+                     f"touch of the {part.name} with the index")
+
+
+METHODS = {"sphere_precision": sphere_precision, "wrap": wrap, "spread": spread,
+           "pinch": pinch, "touch": touch}
