@@ -34,6 +34,28 @@ def _seeds(hand, finger: str) -> np.ndarray:
                              lo + 0.7 * (hi - lo)]), lo, hi)
 
 
+_CLOUDS: dict = {}
+
+
+def cloud(hand, n: int = 20000):
+    """Random postures within the limits and their fingertips: ((n, 25), (n, 5, 3) wrist
+    frame, mm), cached per hand. Used as a reach pre-filter and as IK starting points."""
+    key = (hand.hl, hand.hb, hand.preset, hand.side, n)
+    if key not in _CLOUDS:
+        Q = hand.random_postures(n, rng=12345)
+        _CLOUDS[key] = (Q, hand.fingertips(Q))
+    return _CLOUDS[key]
+
+
+def nearest_sampled(hand, finger: str, target, k: int = 4) -> np.ndarray:
+    """The finger's angles (k, n) of the sampled postures whose fingertip is nearest target."""
+    from handsym.model import FINGER_NAMES
+
+    Q, tips = cloud(hand)
+    d = np.linalg.norm(tips[:, FINGER_NAMES.index(finger)] - target, axis=1)
+    return Q[np.argsort(d)[:k]][:, list(hand.finger_joints(finger))]
+
+
 def solve_dls(hand, finger: str, target, iterations: int = 150, tol: float = 1e-3,
               fixed: dict | None = None) -> FingerSolution:
     """Damped least squares ``dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e`` clipped to the limits, several seeds.
@@ -49,7 +71,8 @@ def solve_dls(hand, finger: str, target, iterations: int = 150, tol: float = 1e-
         for k, v in fixed.items():
             lo, hi = lo.copy(), hi.copy()
             lo[k] = hi[k] = v
-    Q = np.clip(_seeds(hand, finger), lo, hi)
+    Q = np.clip(np.concatenate([_seeds(hand, finger), nearest_sampled(hand, finger, target)]),
+                lo, hi)
     lam2 = 1.0  # mm²: damping, keeps steps small near the workspace boundary
     for _ in range(iterations):
         tips = hand.fingertip(finger, Q)

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from handsym.grasp.ik import _seeds, finger_reach, solve_finger
+from handsym.grasp.ik import _seeds, cloud, finger_reach, solve_finger
 from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
 
 CONTACT_TOL = 0.5  #: mm: a contact is on the surface within this
@@ -148,21 +148,10 @@ def check_grasp(obj, hand, hg: HandGrasp) -> None:
                              "away")
 
 
-_CLOUDS: dict = {}
-
-
-def workspace_cloud(hand, finger: str, n: int = 8000) -> np.ndarray:
+def workspace_cloud(hand, finger: str) -> np.ndarray:
     """(n, 3) fingertip positions (wrist frame, mm) of random postures within the limits:
     a quick pre-filter of where a finger can reach (cached per hand)."""
-    return _cloud(hand, n)[1][:, FINGER_NAMES.index(finger)]
-
-
-def _cloud(hand, n: int = 8000):
-    key = (hand.hl, hand.hb, hand.preset, hand.side, n)
-    if key not in _CLOUDS:
-        Q = hand.random_postures(n, rng=12345)
-        _CLOUDS[key] = (Q, hand.fingertips(Q))
-    return _CLOUDS[key]
+    return cloud(hand)[1][:, FINGER_NAMES.index(finger)]
 
 
 def _near_surface(shape, T, cloud, tol=6.0) -> bool:
@@ -172,7 +161,7 @@ def _near_surface(shape, T, cloud, tol=6.0) -> bool:
 
 def _cloud_seeds(hand, finger, shape, T, k=8) -> np.ndarray:
     """The finger's angles of the sampled postures whose fingertips lie nearest the surface."""
-    Q, tips = _cloud(hand)
+    Q, tips = cloud(hand)
     pts = tips[:, FINGER_NAMES.index(finger)] @ T[:3, :3].T + T[:3, 3]
     best = np.argsort(np.abs(shape.signed_distance(pts)))[:k]  # noqa: E501
     return Q[best][:, list(hand.finger_joints(finger))]
@@ -225,49 +214,76 @@ def _solve_tips(hand, T, targets_obj) -> tuple[np.ndarray, dict]:
 # Methods
 # --------------------------------------------------------------------------------------------
 
+_VOXEL = 5.0  # mm
+_MASKS: dict = {}
+
+
+def _reach_voxels(hand, finger: str) -> set:
+    """Voxels (5 mm) holding fingertips of ``finger`` in sampled postures: a fast test of
+    whether a point may be reachable (the IK decides)."""
+    key = (hand.hl, hand.hb, hand.preset, hand.side, finger)
+    if key not in _MASKS:
+        tips = workspace_cloud(hand, finger)
+        _MASKS[key] = set(map(tuple, np.floor(tips / _VOXEL).astype(int)))
+    return _MASKS[key]
+
+
+def _maybe_reachable(hand, finger, P) -> np.ndarray:
+    mask = _reach_voxels(hand, finger)
+    v = np.floor(np.asarray(P) / _VOXEL).astype(int)
+    return np.array([tuple(x) in mask for x in v.reshape(-1, 3)]).reshape(v.shape[:-1])
+
+
 def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """Figures 6.2-6.3: thumb and fingers on the sphere's equator, parallel to the palm.
 
-    The index sits at angle α from the wrist's +y axis (toward the ulna), the thumb opposite
-    it, the other fingers spread evenly up to α + β; fingers not in the grasp keep the
-    neutral posture. The sphere is placed so that the index target is the thesis's
-    (Section 6.2, scaled by HL / 200).
+    The index sits at angle α from the wrist's +y axis (positive toward the ulna), the thumb
+    opposite it, the other fingers spread evenly up to α + β; fingers not in the grasp keep
+    the neutral posture. The thesis's placement comes first: the index target of Section 6.2
+    (scaled by HL / 200) with the file's α, β. If a finger cannot reach it, the nearest
+    placement (centre of the sphere in the wrist frame, then α) where every finger reaches
+    and nothing penetrates is used, and the notes say so.
     """
     rho = float(part.shape.radius)
-    a = math.radians(spec.options.get("alpha_deg", 0.0))
+    a0 = math.radians(spec.options.get("alpha_deg", 0.0))
     b = math.radians(spec.options.get("beta_deg", 60.0))
     others = [f for f in fingers if f != "thumb"]
     if not others or others[0] != "index":
         raise GraspError("a sphere precision grasp needs the index among its fingers")
-    u = lambda ang: np.array([math.sin(ang), math.cos(ang), 0.0])  # noqa: E731
-    p_index = THESIS_BALL_INDEX * hand.hl / 200.0
-    if hand.side == "left":
-        p_index = p_index * np.array([-1.0, 1.0, 1.0])
     mirror = np.array([-1.0, 1.0, 1.0]) if hand.side == "left" else np.ones(3)
-    c_w = p_index - rho * u(a) * mirror
-    angles = [a] if len(others) == 1 else list(np.linspace(a, a + b, len(others)))
-    targets_w = {f: c_w + rho * u(ang) * mirror for f, ang in zip(others, angles)}
-    if "thumb" in fingers:
-        targets_w["thumb"] = c_w - rho * u(a) * mirror
+
+    def u(ang):
+        return np.array([math.sin(ang), math.cos(ang), 0.0]) * mirror
+
+    def targets_for(c, a):
+        angles = [a] if len(others) == 1 else list(np.linspace(a, a + b, len(others)))
+        t = {f: c + rho * u(ang) for f, ang in zip(others, angles)}
+        if "thumb" in fingers:
+            t["thumb"] = c - rho * u(a)
+        return t
+
+    c0 = THESIS_BALL_INDEX * hand.hl / 200.0 * mirror - rho * u(a0)
     N = part.shape.normal(*spec.at)
     R = rotation(N, spec.fingers_along)
-    # The thesis's placement first, then the nearest placements of the sphere's centre in
-    # the wrist frame whose targets every finger's workspace contains.
-    offsets = [np.zeros(3)] + sorted(
-        (np.array([dx, dy, dz]) for dx in np.arange(-40.0, 41.0, 5.0)
-         for dy in np.arange(-60.0, 41.0, 5.0) for dz in np.arange(0.0, 51.0, 5.0)),
-        key=lambda v: float(np.linalg.norm(v)))
-    clouds = {f: workspace_cloud(hand, f) for f in targets_w}
-    last, tried = None, 0
-    for off in offsets:
-        if not all(np.linalg.norm(clouds[f] - (p + off), axis=1).min() < 4.0
-                   for f, p in targets_w.items()):
-            continue
+    grid = np.stack(np.meshgrid(np.arange(-90.0, 61.0, 5.0), np.arange(0.0, 181.0, 5.0),
+                                np.arange(-95.0, -24.0, 5.0), indexing="ij"), -1).reshape(-1, 3)
+    grid = grid * mirror
+    cands = [(0.0, 0.0, c0, a0)]
+    for da in np.radians([0, 15, -15, 30, -30, 45, -45, 60, -60, 75, -75, 90, -90, 120, -120]):
+        a = a0 + da
+        ok = np.ones(len(grid), bool)
+        for f, p in targets_for(np.zeros(3), a).items():
+            ok &= _maybe_reachable(hand, f, grid + p)
+        for c in grid[ok]:
+            cands.append((abs(float(da)), float(np.linalg.norm(c - c0)), c, a))
+    cands.sort(key=lambda x: (round(x[0], 6), x[1]))
+    last, tried = "no placement where every finger may reach", 0
+    for _, _, c, a in cands:
         tried += 1
-        if tried > 12:
+        if tried > 16:
             break
-        T = pose(R, part.shape.centroid - R @ (c_w + off))
-        targets = {f: R @ (p + off) + T[:3, 3] for f, p in targets_w.items()}
+        T = pose(R, part.shape.centroid - R @ c)
+        targets = {f: R @ p + T[:3, 3] for f, p in targets_for(c, a).items()}
         q, left = _solve_tips(hand, T, targets)
         if left:
             last = "fingers cannot reach the equator: " + ", ".join(
@@ -282,19 +298,15 @@ def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         except GraspError as exc:
             last = str(exc)
             continue
-        c_w = c_w + off
-        break
-    else:
-        raise GraspError(f"no placement of the sphere gives the precision grasp ({last})")
-    if tried > 12:
-        raise GraspError(f"no placement of the sphere gives the precision grasp ({last})")
-    moved = float(np.linalg.norm(off))
-    notes = (f"sphere precision grasp: ρ = {rho:g} mm, α = {math.degrees(a):g}°, "
-             f"β = {math.degrees(b):g}°; equator {abs(c_w[2]):.1f} mm below the palm plane; "
-             + ("the thesis's placement (Section 6.2)" if moved == 0 else
-                f"sphere moved {moved:.1f} mm from the thesis's placement (Section 6.2), "
-                "where not every fingertip reaches"),)
-    return HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)), notes)
+        moved = float(np.linalg.norm(c - c0))
+        where = ("the thesis's placement (Section 6.2)" if moved == 0 and a == a0 else
+                 f"not the thesis's placement (Section 6.2), where not every fingertip reaches "
+                 f"with this model: the sphere's centre moved {moved:.1f} mm")
+        notes = (f"sphere precision grasp: ρ = {rho:g} mm, α = {math.degrees(a):g}° (file: "
+                 f"{math.degrees(a0):g}°), β = {math.degrees(b):g}°; equator "
+                 f"{abs(c[2]):.1f} mm below the palm plane; {where}",)
+        return HandGrasp(side, T, q, hg.contacts, notes)
+    raise GraspError(f"no placement of the sphere gives the precision grasp ({last})")
 
 
 def _close_joint(hand, obj, q, T, finger, j, steps=48):
@@ -395,9 +407,12 @@ def wrap(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                                      "too close (raise 'standoff')")
     if "thumb" in fingers:
         best = None
-        for abd in (60.0, 45.0, 30.0, 15.0):
+        j_abd = JOINT_NAMES.index("thumb_cmc_abd")
+        lo_a, hi_a = hand.joint_limits[j_abd]
+        for frac in (1.0, 0.75, 0.5, 0.25, 0.0):
             qt = q.copy()
-            qt[JOINT_NAMES.index("thumb_cmc_abd")] = math.radians(abd)
+            qt[j_abd] = lo_a + frac * (hi_a - lo_a) if abs(hi_a) >= abs(lo_a) \
+                else hi_a - frac * (hi_a - lo_a)
             touched_any = False
             for name in ("thumb_cmc_flex", "thumb_mcp_flex", "thumb_ip_flex"):
                 qt, touched = _close_joint(hand, obj, qt, T, "thumb", JOINT_NAMES.index(name))
@@ -519,13 +534,21 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     raise GraspError(f"no palm distance gives a grasp of the {part.name} ({last})")
 
 
-def _anchored(hand, obj, R, targets, fingers, anchors, side, what) -> HandGrasp:
-    """Fixed targets (object frame): try wrist placements putting their mean at each anchor
-    (a point of the wrist frame) until every finger reaches and nothing penetrates."""
+def _anchored(hand, obj, R, targets, fingers, preferred, side, what) -> HandGrasp:
+    """Fixed targets (object frame): place the wrist so that the targets' mean sits at a point
+    of the wrist frame, trying the points nearest ``preferred`` (mm, wrist frame) where every
+    finger may reach its target, until the IK reaches all and nothing penetrates."""
     centre = np.mean([targets[f] for f in fingers], axis=0)
-    last = None
-    for a in anchors:
-        T = pose(R, centre - R @ np.asarray(a, dtype=float))
+    rel = {f: R.T @ (targets[f] - centre) for f in fingers}
+    grid = np.stack(np.meshgrid(np.arange(-110.0, 71.0, 5.0), np.arange(-40.0, 201.0, 5.0),
+                                np.arange(-110.0, 21.0, 5.0), indexing="ij"), -1).reshape(-1, 3)
+    ok = np.ones(len(grid), bool)
+    for f in fingers:
+        ok &= _maybe_reachable(hand, f, grid + rel[f])
+    anchors = sorted(grid[ok], key=lambda g: float(np.linalg.norm(g - preferred)))
+    last = "no wrist placement where every finger may reach"
+    for a in anchors[:40]:
+        T = pose(R, centre - R @ a)
         q, left = _solve_tips(hand, T, targets)
         if left:
             last = "out of reach: " + ", ".join(f"{f} {v:.1f} mm" for f, v in left.items())
@@ -558,9 +581,7 @@ def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     targets = {"thumb": P0}
     for k, f in enumerate(others):
         targets[f] = P1 + y * (-12.0 * k)  # further fingers below the first
-    anchors = [(x0, y0, z0) for z0 in (-30.0, -45.0, -60.0) for y0 in (100.0, 115.0, 85.0, 130.0)
-               for x0 in (-35.0, -50.0, -20.0)]
-    return _anchored(hand, obj, R, targets, fingers, anchors, side,
+    return _anchored(hand, obj, R, targets, fingers, np.array([-35.0, 100.0, -45.0]), side,
                      f"pinch of the {part.name} between thumb and {', '.join(others)}")
 
 
@@ -570,9 +591,7 @@ def touch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     R = rotation(N, spec.fingers_along)
     P0 = part.shape.point(*spec.at)
     tip = _cupped_tips(hand)[FINGER_NAMES.index("index")]
-    anchors = [tip + np.array([0.0, dy, dz]) for dz in (0.0, 10.0, -10.0, 20.0)
-               for dy in (0.0, -15.0, 10.0)]
-    return _anchored(hand, obj, R, {"index": P0}, ["index"], anchors, side,
+    return _anchored(hand, obj, R, {"index": P0}, ["index"], tip, side,
                      f"touch of the {part.name} with the index")
 
 
