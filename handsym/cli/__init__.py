@@ -11,7 +11,7 @@ import importlib
 import sys
 
 #: Subcommand modules, in the order ``handsym --help`` lists them.
-COMMANDS = ("fk", "plot_posture", "demo")
+COMMANDS = ("fk", "plot_posture", "grasp", "objects", "demo")
 
 
 def build_parser() -> argparse.ArgumentParser:

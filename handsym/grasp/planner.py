@@ -185,7 +185,8 @@ def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Pla
     fingers = tuple(spec.fingers) if spec.fingers else action.fingers
     rule = ""
     if action.kind in (ActionKind.PRECISION_HANDLING, ActionKind.PINCH) and len(spec.action) == 2:
-        rule = f" (ρ = {part.rho:g} mm -> {action.n} finger{'s' if action.n > 1 else ''} and the thumb)"
+        plural = "s" if action.n > 1 else ""
+        rule = f" (ρ = {part.rho:g} mm -> {action.n} finger{plural} and the thumb)"
     steps.append(f"action: {action}{rule}; fingers: {', '.join(fingers)}")
 
     use_heavy = heavy and spec.heavy_action is not None
@@ -230,9 +231,10 @@ def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Pla
             reachable = False
             correction = ideal[:3, 3] - current[:3, 3]
             what = ", ".join(f"{f} {d:.0f} mm" for f, d in far) or "orientation"
+            dist = float(np.linalg.norm(correction))
+            direction = np.round(correction / max(dist, 1e-9), 3).tolist()
             steps.append(f"reachability: from the current wrist the contacts are out of reach "
-                         f"({what}); move the wrist {np.linalg.norm(correction):.0f} mm "
-                         f"along {np.round(correction / max(np.linalg.norm(correction), 1e-9), 3).tolist()} "
+                         f"({what}); move the wrist {dist:.0f} mm along {direction} "
                          f"and turn it {turned:.0f}°")
         else:
             steps.append(f"reachability: the wrist is {np.linalg.norm(moved):.1f} mm from the "

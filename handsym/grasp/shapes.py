@@ -255,7 +255,8 @@ class Torus(Primitive):
     """A torus (or an arc of one: a handle, a rim) about the local z axis.
 
     ``major_radius`` R from the axis to the tube's centre, ``minor_radius`` r of the tube,
-    ``arc`` (rad) of the tube kept, centred on the local +x direction (2π: a full ring).
+    ``arc`` (rad) of the tube kept, centred on the local +x direction (2π: a full ring); an
+    arc's ends are rounded (half-balls of the tube's radius).
     X(u, v) = c + ((R + r cos v) cos u, (R + r cos v) sin u, r sin v), |u| <= arc/2.
     """
 
@@ -283,15 +284,26 @@ class Torus(Primitive):
         return np.linalg.norm(p - c, axis=-1) - r
 
     @property
+    def _capped(self) -> bool:
+        return self.arc < 2 * math.pi - 1e-12
+
+    @property
     def volume(self):
-        return (self.arc / (2 * math.pi)) * 2 * math.pi ** 2 * self.major_radius \
-            * self.minor_radius ** 2
+        # the tube along the arc (Pappus), plus the two half-balls that round its ends
+        tube = self.arc * self.major_radius * math.pi * self.minor_radius ** 2
+        return tube + (4.0 / 3.0 * math.pi * self.minor_radius ** 3 if self._capped else 0.0)
 
     @property
     def centroid(self):
-        # Centroid of the arc of the tube's centre circle (Pappus), in the parent frame.
-        half = self.arc / 2
-        x = self.major_radius * (math.sin(half) / half if half > 1e-12 else 1.0)
+        # Pappus for the tube; each end cap's centroid lies 3r/8 beyond its end (parent frame)
+        R, r, half = self.major_radius, self.minor_radius, self.arc / 2
+        if not self._capped:
+            return self._to_world(np.zeros(3))
+        tube = self.arc * R * math.pi * r ** 2
+        caps = 4.0 / 3.0 * math.pi * r ** 3
+        x_tube = R * math.sin(half) / half
+        x_caps = R * math.cos(half) - 3 * r / 8 * math.sin(half)
+        x = (tube * x_tube + caps * x_caps) / (tube + caps)
         return self._to_world(np.array([x, 0.0, 0.0]))
 
     def _local_inertia_unit_mass(self):

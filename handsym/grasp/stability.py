@@ -22,16 +22,16 @@ from dataclasses import dataclass
 EQUILIBRIA = ("stable", "unstable", "neutral")
 
 
-def classify_equilibrium(V, s: float, h: float = 1e-3, tol: float = 1e-6) -> str:
+def classify_equilibrium(V, s: float, h: float = 1e-2, tol: float = 1e-9) -> str:
     """"stable", "unstable" or "neutral" for the equilibrium of ``V`` (callable) at ``s``.
 
-    Raises ``ValueError`` if ``s`` is not an equilibrium (``|dV/ds|`` above ``tol`` relative
-    to the scale of V). Derivatives by central differences with step ``h``.
+    Raises ``ValueError`` if ``s`` is not an equilibrium. Derivatives by central differences
+    with step ``h``; a difference counts as zero below ``tol`` times the scale of V.
     """
     v0, vp, vm = V(s), V(s + h), V(s - h)
     scale = max(abs(v0), 1.0)
     d1 = (vp - vm) / (2 * h)
-    if abs(d1) > tol * scale:
+    if abs(d1) * h > 1e3 * tol * scale:
         raise ValueError(f"s = {s!r} is not an equilibrium: dV/ds = {d1:.6g}")
     d2 = (vp - 2 * v0 + vm) / h ** 2
     if d2 * h * h > tol * scale:

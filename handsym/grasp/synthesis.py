@@ -221,7 +221,7 @@ _MASKS: dict = {}
 def _reach_voxels(hand, finger: str) -> set:
     """Voxels (5 mm) holding fingertips of ``finger`` in sampled postures: a fast test of
     whether a point may be reachable (the IK decides)."""
-    key = (hand.hl, hand.hb, hand.preset, hand.side, finger)
+    key = (hand.hl, hand.hb, hand.preset, hand.side, hand.joint_limits.tobytes(), finger)
     if key not in _MASKS:
         tips = workspace_cloud(hand, finger)
         _MASKS[key] = set(map(tuple, np.floor(tips / _VOXEL).astype(int)))
@@ -280,7 +280,7 @@ def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     last, tried = "no placement where every finger may reach", 0
     for _, _, c, a in cands:
         tried += 1
-        if tried > 16:
+        if tried > 40:
             break
         T = pose(R, part.shape.centroid - R @ c)
         targets = {f: R @ p + T[:3, 3] for f, p in targets_for(c, a).items()}

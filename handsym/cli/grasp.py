@@ -1,0 +1,84 @@
+"""Plan a task-oriented grasp of an object (thesis Chapters 5-6, the flowchart of Figure 5.7).
+
+The object is a library name (see `handsym objects`) or the path of a TOML object file. The
+decision's attributes default to the object's own; give them to override.
+
+Examples:
+  handsym grasp mug --task drink
+  handsym grasp mug --task move --temperature hot --plot mug.png
+  handsym grasp basketball --task hold --json
+  handsym grasp my_objects/cup.toml --task drink
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from handsym.cli.common import add_hand_arguments, hand_from_args
+
+NAME = "grasp"
+HELP = "plan the grasp of an object for a task (decision, wrist pose, 25 joint angles)"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("object", help="library name (handsym objects) or path of a .toml file")
+    p.add_argument("--task", required=True, help="one of the object's tasks, e.g. drink")
+    p.add_argument("--temperature", default=None, help="e.g. hot or normal (the mug)")
+    p.add_argument("--weight", default=None, help="e.g. heavy or normal (the mug)")
+    p.add_argument("--fragility", default=None, help="if the object's decision uses it")
+    p.add_argument("--keep-wrist", action="store_true",
+                   help="keep the wrist at the world origin and only check reachability "
+                        "(default: place the wrist for the grasp)")
+    p.add_argument("--plot", type=Path, default=None, help="draw the grasp into this image")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    add_hand_arguments(p)
+
+
+def run(args) -> int:
+    from handsym.grasp import GraspError, load_object, plan
+
+    hand = hand_from_args(args)
+    obj = load_object(args.object)
+    attrs = {k: getattr(args, k) for k in ("temperature", "weight", "fragility")
+             if getattr(args, k) is not None}
+    try:
+        p = plan(hand, obj, args.task, place_wrist=not args.keep_wrist, **attrs)
+    except GraspError as exc:
+        if args.json:
+            print(json.dumps({"object": obj.name, "task": args.task, "error": str(exc)}))
+        else:
+            print(f"handsym grasp: no grasp: {exc}")
+        return 1
+    if args.plot is not None:
+        from handsym.grasp.plotting import plot_plan
+
+        args.plot.parent.mkdir(parents=True, exist_ok=True)
+        plot_plan(p, obj, hand, path=args.plot)
+    if args.json:
+        print(json.dumps(p.to_dict(), indent=2))
+        return 0 if p.reachable else 1
+    print(f"{obj.name}, task {args.task}: {p.action} on the {p.part} with "
+          f"{p.hands} hand{'s' if p.hands > 1 else ''} ({', '.join(p.fingers)})")
+    print()
+    print(p.explanation)
+    if not p.reachable:
+        return 1
+    from handsym.model import JOINT_NAMES
+
+    for hg in p.hand_grasps:
+        print()
+        print(f"{hg.side} hand: wrist at {[round(float(x), 1) for x in hg.object_T_wrist[:3, 3]]}"
+              " mm (world)")
+        print(f"  {'joint':<18}{'deg':>8}")
+        for n, v in zip(JOINT_NAMES, hg.q):
+            print(f"  {n:<18}{math.degrees(v):8.2f}")
+        print(f"  {'contact':<18}{'target (mm)':>26}{'achieved (mm)':>28}{'gap':>8}")
+        for c in hg.contacts:
+            t = " ".join(f"{x:8.1f}" for x in c.target)
+            a = " ".join(f"{x:8.1f}" for x in c.achieved)
+            print(f"  {c.finger + ' ' + c.segment:<18}{t:>26}{a:>28}{c.distance:8.3f}")
+    if args.plot is not None:
+        print(f"\nwrote {args.plot}")
+    return 0

@@ -1,0 +1,32 @@
+"""List the objects shipped with handsym (or describe object files): parts, tasks, weight.
+
+Examples:
+  handsym objects
+  handsym objects mug
+  handsym objects my_objects/cup.toml
+"""
+
+from __future__ import annotations
+
+NAME = "objects"
+HELP = "list the grasping library's objects and their tasks"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("names", nargs="*", help="objects to describe (default: the whole library)")
+
+
+def run(args) -> int:
+    from handsym.grasp import library_names, load_object
+
+    names = args.names or library_names()
+    print(f"{'object':<12}{'tasks':<16}{'parts':<24}{'V (cm³)':>9}{'W (N)':>8}  description")
+    for n in names:
+        o = load_object(n)
+        print(f"{o.name:<12}{', '.join(o.tasks):<16}{', '.join(o.parts):<24}"
+              f"{o.volume / 1e3:9.1f}{o.weight:8.2f}  {o.description}")
+        if args.names:
+            for g, s in o.grasps.items():
+                print(f"    grasp {g}: {s.action} on the {s.part} ({s.method})")
+            print(f"    decision inputs: {', '.join(o.decision.encoding)}")
+    return 0
