@@ -1,11 +1,10 @@
-"""Fingertip inverse kinematics for the planner, with the IK module's solver when present.
+"""Fingertip inverse kinematics for the planner.
 
-If the hand has ``ik`` (the inverse-kinematics module on main), each finger is solved with it
-(``objective="discomfort"``); otherwise, and whenever it does not reach, a damped
-least-squares solver projected onto the joint limits is used, started from a few postures
-at once (one batched evaluation of the generated Jacobian per iteration). Either way the
-result is checked by forward kinematics: a finger that does not reach its target is reported
-with the distance left, never as reached.
+A damped least-squares solver projected onto the joint limits, started from a few postures at
+once (one batched evaluation of the generated Jacobian per iteration), some of them the
+sampled postures whose fingertips lie nearest the target. The result is checked by forward
+kinematics: a finger that does not reach its target is reported with the distance left,
+never as reached.
 """
 
 from __future__ import annotations
@@ -98,25 +97,12 @@ def solve_dls(hand, finger: str, target, iterations: int = 150, tol: float = 1e-
 
 def solve_finger(hand, finger: str, target, tol: float = 1e-3,
                  fixed: dict | None = None) -> FingerSolution:
-    """The finger's angles that put its fingertip on ``target`` (wrist frame, mm)."""
-    best = None
-    if hasattr(hand, "ik") and not fixed:
-        try:
-            res = hand.ik(finger, np.asarray(target, dtype=float), objective="discomfort")
-            q = np.asarray(res.q, dtype=float)
-            if q.shape == (25,):
-                q = q[list(hand.finger_joints(finger))]
-            d = float(np.linalg.norm(hand.fingertip(finger, q) - target))
-            lim = hand.joint_limits[list(hand.finger_joints(finger))]
-            if np.all(q >= lim[:, 0] - 1e-9) and np.all(q <= lim[:, 1] + 1e-9):
-                best = FingerSolution(finger, q, d, "handsym IK (discomfort)")
-        except (TypeError, ValueError, AttributeError):  # contract not as expected: fall back
-            best = None
-    if best is None or best.distance >= tol:
-        alt = solve_dls(hand, finger, target, tol=tol, fixed=fixed)
-        if best is None or alt.distance < best.distance:
-            best = alt
-    return best
+    """The finger's angles that put its fingertip on ``target`` (wrist frame, mm).
+
+    The planner calls this inside its placement searches (hundreds of solves per plan), so it
+    uses the batched damped least squares here; every result is verified by the caller.
+    """
+    return solve_dls(hand, finger, target, tol=tol, fixed=fixed)
 
 
 def finger_reach(hand, finger: str) -> float:

@@ -410,7 +410,7 @@ def _parse_decision(r: _Reader, dec: dict, tasks) -> DecisionNetwork:
 
 _GRASP_FIELDS = {"part", "action", "method", "at", "fingers_along", "fingers", "heavy_action",
                  "heavy_method",
-                 "alpha_deg", "beta_deg", "standoff", "height", "depth", "clearance"}
+                 "alpha_deg", "beta_deg", "standoff", "palm_distance", "depth"}
 
 
 def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
@@ -453,7 +453,7 @@ def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
         if bad:
             raise r.err(prefix + "fingers", f"finger names ({', '.join(FINGER_NAMES)})", bad)
     opts = {}
-    for k in ("alpha_deg", "beta_deg", "standoff", "height", "depth", "clearance"):
+    for k in ("alpha_deg", "beta_deg", "standoff", "palm_distance", "depth"):
         if k in t:
             opts[k] = r.get(t, k, prefix, "number")
     return GraspSpec(g, part, actions["action"], method, at, along, fingers,

@@ -315,7 +315,10 @@ class Torus(Primitive):
 
     @property
     def size(self):
-        return 2.0 * self.minor_radius
+        # a handle (an arc) is grasped across its tube; a whole ring (a rim) across the ring
+        if self.arc < 2 * math.pi - 1e-12:
+            return 2.0 * self.minor_radius
+        return 2.0 * (self.major_radius + self.minor_radius)
 
 
 SHAPES = {"sphere": Sphere, "cylinder": Cylinder, "box": Box, "torus": Torus}

@@ -167,6 +167,26 @@ def _cloud_seeds(hand, finger, shape, T, k=8) -> np.ndarray:
     return Q[best][:, list(hand.finger_joints(finger))]
 
 
+def thumb_index_gap(hand) -> float:
+    """The smallest distance (mm) between the thumb's and the index's fingertips over the
+    sampled postures: how close the model's thumb can come to opposing the index."""
+    Q, tips = cloud(hand)
+    th, ix = tips[::4, 0], tips[::4, 1]
+    return float(min(np.linalg.norm(th[k:k + 500, None] - ix[None], axis=2).min()
+                     for k in range(0, len(th), 500)))
+
+
+def _opposition_hint(hand, fingers) -> str:
+    if "thumb" not in fingers:
+        return ""
+    gap = thumb_index_gap(hand)
+    if gap < 15.0:
+        return ""
+    return (f"; with this hand's joint limits the thumb's fingertip never comes nearer than "
+            f"{gap:.0f} mm to the index's (it cannot oppose the fingers: see the thumb CMC "
+            "ab/ad note in docs/grasping.md)")
+
+
 def _q_with(hand, q, finger, qf) -> np.ndarray:
     q = np.array(q, dtype=float)
     q[list(hand.finger_joints(finger))] = qf
@@ -306,7 +326,8 @@ def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                  f"{math.degrees(a0):g}°), β = {math.degrees(b):g}°; equator "
                  f"{abs(c[2]):.1f} mm below the palm plane; {where}",)
         return HandGrasp(side, T, q, hg.contacts, notes)
-    raise GraspError(f"no placement of the sphere gives the precision grasp ({last})")
+    raise GraspError(f"no placement of the sphere gives the precision grasp ({last})"
+                     + _opposition_hint(hand, fingers))
 
 
 def _close_joint(hand, obj, q, T, finger, j, steps=48):
@@ -486,7 +507,7 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
 
     The palm faces the grasp point ``X(u, v)`` with the part's centroid under the centroid
     of the fingertips; the palm's distance from the centroid is searched (nearest first from
-    ``standoff``) until every fingertip reaches the surface (each moved from the cupped
+    ``palm_distance``) until every fingertip reaches the surface (each moved from the cupped
     neutral posture onto its nearest surface point) without any segment entering the object.
     """
     N = part.shape.normal(*spec.at)
@@ -495,7 +516,7 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     tips = _cupped_tips(hand)
     sel = [FINGER_NAMES.index(f) for f in fingers]
     cx, cy = tips[sel, 0].mean(), tips[sel, 1].mean()
-    d0 = spec.options.get("standoff", 40.0)
+    d0 = spec.options.get("palm_distance", 60.0)
     last = None
     cands = sorted(((d, dx, dy) for d in np.arange(0.0, 161.0, 10.0)
                     for dx in (0.0, -15.0, 15.0, -30.0, 30.0, -45.0, -60.0)
@@ -562,7 +583,8 @@ def _anchored(hand, obj, R, targets, fingers, preferred, side, what) -> HandGras
             return hg
         except GraspError as exc:
             last = str(exc)
-    raise GraspError(f"no wrist placement gives the {what} ({last})")
+    raise GraspError(f"no wrist placement gives the {what} ({last})"
+                     + _opposition_hint(hand, fingers))
 
 
 def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:

@@ -1,0 +1,306 @@
+"""Write notebooks/04_grasping.ipynb (run: python notebooks/make_04_grasping.py)."""
+
+from pathlib import Path
+
+import nbformat as nbf
+
+cells = []
+
+
+def md(text):
+    cells.append(nbf.v4.new_markdown_cell(text.strip()))
+
+
+def code(text):
+    cells.append(nbf.v4.new_code_cell(text.strip()))
+
+
+md("""
+# Task-oriented grasping (thesis Chapters 5 and 6)
+
+The virtual human chooses how to grasp an object from the object's attributes and the task
+(the flowchart of Figure 5.7): **object → task → decision (perceptrons) → stability → hands
+and fingers → wrist pose x_w = A x_c → reachability → contact targets → all 25 joint angles**.
+`handsym.grasp.plan` runs it; objects are TOML data shipped in `handsym/data/objects`.
+Every cell asserts its key numbers, so this notebook is also a test.
+""")
+
+code("""
+%matplotlib inline
+import dataclasses
+import itertools
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from handsym import Hand
+from handsym.grasp import GraspError, finger_number, hands_needed, load_library, plan
+from handsym.grasp.decision import fit
+from handsym.grasp.plotting import plot_plan
+from handsym.grasp.stability import classify_equilibrium, tipping_check
+from handsym.grasp.synthesis import thumb_index_gap
+
+hand = Hand()            # HL = 190 mm, HB = 90 mm (Section 5.5)
+library = load_library()
+print(f"{'object':<12}{'tasks':<14}{'V (cm³)':>9}{'W = Vγ (N)':>11}   centre of mass (mm)")
+for name, o in library.items():
+    com = np.round(o.center_of_mass, 1)
+    print(f"{name:<12}{', '.join(o.tasks):<14}{o.volume/1e3:9.1f}{o.weight:11.2f}   {com}")
+assert {"mug", "joystick", "ball", "basketball", "key", "door_handle", "bottle"} <= set(library)
+assert library["ball"].parts["ball"].shape.radius == 27.5
+""")
+
+md("""
+## The decision (Sections 5.7, 6.3)
+
+Inputs are ±1 (drink = 1 / move = -1, hot = 1 / normal = -1, heavy = 1 / normal = -1), the
+other attributes 0. The thesis's perceptron is `y = hardlim(Wᵀz + b)` with
+`Wᵀ = [1, 0, …, 0]`, `b = 0`: handle for drinking. A mug has t = 3 grasp types (handle, top,
+side), so t - 1 = 2 perceptrons run in parallel (Figure 6.4); the second keeps a hot mug that is
+moved from being held by its side. The table covers every attribute combination.
+""")
+
+code("""
+mug = library["mug"]
+net = mug.decision
+for p in net.perceptrons:
+    print(f"perceptron '{p.grasp}': w = {list(p.weights)}, b = {p.bias}, g = {p.activation}")
+print(f"default (no perceptron fires): {net.default}\\n")
+print(f"{'task':<7}{'temperature':<13}{'weight':<8}{'z[:3]':<14}{'y1':>4}{'y2':>4}  grasp")
+table = []
+combos = itertools.product(("drink", "move"), ("hot", "normal"), ("heavy", "normal", "light"))
+for task, temp, weight in combos:
+    z = net.encode(task=task, temperature=temp, weight=weight)
+    d = net.decide(z)
+    ys = [int(p.output(z)) for p in net.perceptrons]
+    table.append((task, temp, weight, d.grasp))
+    z3 = str([int(v) for v in z[:3]])
+    print(f"{task:<7}{temp:<13}{weight:<8}{z3:<14}{ys[0]:>4}{ys[1]:>4}  {d.grasp}")
+assert net.perceptrons[0].weights == (1.0,) + (0.0,) * 9 and net.perceptrons[0].bias == 0.0
+assert all(g == "handle" for t, _, _, g in table if t == "drink")
+assert not any(g == "side" for t, h, _, g in table if t == "move" and h == "hot")
+""")
+
+md("""
+### Learning the weights
+
+The Widrow-Hoff (delta) rule, from zero weights, fits each perceptron to a labelled table of
+(attributes → grasp type). On the mug's table it lands exactly on the hand-set weights.
+""")
+
+code("""
+learned = fit(net.table(), net.grasp_types, net.encoding)
+for a, b in zip(learned.perceptrons, net.perceptrons):
+    print(a.grasp, np.round(a.weights, 12).tolist(), round(a.bias, 12))
+    assert np.allclose(a.weights, b.weights, atol=1e-9) and abs(a.bias - b.bias) < 1e-9
+""")
+
+md("""
+## The rules (Section 5.7)
+
+Two hands if the dimension to grasp D exceeds the hand length HL; the number of fingers
+besides the thumb for precision handling and pinch by the size ρ (the thesis prints the bands
+as PL1..PL4, a misprint for PH: PL is pull); a power grasp uses five fingers, touch the index.
+""")
+
+code("""
+for rho in (10, 27.5, 50, 80):
+    print(f"rho = {rho:5} mm -> PH{finger_number(rho)}")
+print("basketball D = 240 mm, HL = 190 mm ->", hands_needed(240, 190), "hands")
+assert [finger_number(r) for r in (10, 27.5, 50, 80)] == [1, 2, 3, 4]
+assert hands_needed(240, 190) == 2 and hands_needed(80, 190) == 1
+""")
+
+md("""
+## The flowchart on the mug: Figures 6.5, 6.6, 6.7
+
+Figure 6.5: drink, normal, light → the handle (PH3, thumb, index, middle, ring: ρ = 50 mm).
+Figure 6.6: move, normal, heavy → a power grasp of the side (PG).
+Figure 6.7: move, hot → the top with precision (PH4, ρ = 80 mm).
+Renders: each segment is drawn as a capsule of its width; x marks a contact target on the
+surface, o the point the finger reached.
+""")
+
+code("""
+figs = {}
+for fig_no, task, attrs in (("6.5", "drink", dict(temperature="normal", weight="light")),
+                            ("6.6", "move", dict(temperature="normal", weight="heavy")),
+                            ("6.7", "move", dict(temperature="hot"))):
+    p = plan(hand, mug, task, **attrs)
+    print(f"--- Figure {fig_no} ---")
+    print(p.explanation, "\\n")
+    figs[fig_no] = p
+    title = f"Figure {fig_no}: mug, {task}, {attrs} -> {p.action} on the {p.part}"
+    plot_plan(p, mug, hand, title=title)
+    plt.show()
+assert (figs["6.5"].part, figs["6.5"].action) == ("handle", "PH3")
+assert figs["6.5"].fingers == ("thumb", "index", "middle", "ring")
+assert (figs["6.6"].part, figs["6.6"].action) == ("side", "PG")
+assert (figs["6.7"].part, figs["6.7"].action) == ("top", "PH4")
+for p in figs.values():
+    assert p.reachable and p.q.shape == (25,)
+    assert max(c.distance for c in p.contacts) < 0.5
+    lim = hand.joint_limits
+    assert np.all(p.q >= lim[:, 0]) and np.all(p.q <= lim[:, 1])
+""")
+
+md("""
+## The joystick: Figures 6.8 and 6.9
+
+Two tasks, both power grasps of the stick: pulling it toward the operator (the palm on the
+operator's side) and pushing it away (the palm on the far side). Its final position is its
+initial one (it turns about a spherical joint at its base, Section 5.5).
+""")
+
+code("""
+joystick = library["joystick"]
+for fig_no, task in (("6.8", "pull"), ("6.9", "push")):
+    p = plan(hand, joystick, task)
+    print(f"--- Figure {fig_no} ---")
+    print(p.explanation, "\\n")
+    title = f"Figure {fig_no}: joystick, {task} -> {p.action} on the {p.part}"
+    plot_plan(p, joystick, hand, title=title)
+    plt.show()
+    assert p.action == "PG" and p.part == "stick"
+    touching = {c.finger for c in p.contacts}
+    assert {"index", "middle", "ring", "small"} <= touching
+""")
+
+md("""
+## The ball: precision grasp of Figures 6.2 and 6.3
+
+ρ = 27.5 mm, α = 0, β = 60°: the thumb, index and ring fingertips on the equator, the middle
+(and small) finger neutral. **With the joint limits as modelled the thumb cannot oppose the
+fingers**: the thumb CMC ab/ad range [0°, 60°] of Table 4.1, with the D-H sign of the model,
+turns the thumb away from the palm in the palm plane, and the thumb's fingertip never comes
+nearer than about 40 mm to the index's. The planner says so instead of returning a grasp.
+Reading that range as [-60°, 0°] (the sign of the D-H joint reversed) the thumb opposes, and the
+thesis's grasp comes out almost at the thesis's own placement (Section 6.2's index target).
+""")
+
+code("""
+ball = library["ball"]
+gap = thumb_index_gap(hand)
+print(f"thumb to index, nearest over sampled postures: {gap:.1f} mm")
+try:
+    plan(hand, ball, "hold")
+    raise AssertionError("expected the model's thumb not to reach")
+except GraspError as exc:
+    print("as modelled:", exc)
+assert gap > 30
+
+lim = np.array(hand.joint_limits)
+lim[0] = [-lim[0, 1], -lim[0, 0]]
+lim.setflags(write=False)
+opposing = Hand.from_model(dataclasses.replace(hand.model, joint_limits=lim))
+print(f"thumb CMC ab/ad as [-60, 0] deg: thumb to index {thumb_index_gap(opposing):.1f} mm")
+p = plan(opposing, ball, "hold")
+print(p.explanation)
+W = np.linalg.inv(p.wrist_pose)
+centre = W[:3, :3] @ (ball.parts["ball"].shape.centroid + ball.initial_position) + W[:3, 3]
+rel = {c.finger: W[:3, :3] @ c.achieved + W[:3, 3] - centre for c in p.contacts}
+for f, v in rel.items():
+    print(f"{f:<6} fingertip - centre (wrist frame): {np.round(v, 2)}  "
+          f"|r| = {np.linalg.norm(v):.2f} mm")
+
+
+def ang(a, b):
+    return math.degrees(math.acos(a[:2] @ b[:2] / np.linalg.norm(a[:2]) / np.linalg.norm(b[:2])))
+
+
+beta = ang(rel["index"], rel["ring"])
+print(f"angle index-ring = {beta:.2f} deg (beta), "
+      f"index-thumb = {ang(rel['index'], rel['thumb']):.2f} deg")
+assert p.action == "PH2" and p.fingers == ("thumb", "index", "ring")
+assert all(abs(v[2]) < 0.5 and abs(np.linalg.norm(v) - 27.5) < 0.5 for v in rel.values())
+assert abs(beta - 60) < 1 and abs(ang(rel["index"], rel["thumb"]) - 180) < 1
+for f in ("middle", "small"):
+    idx = list(opposing.finger_joints(f))
+    assert np.allclose(p.q[idx], opposing.neutral_posture[idx])
+index_tip = next(c for c in p.contacts if c.finger == "index").achieved
+print("index fingertip, wrist frame:", np.round(W[:3, :3] @ index_tip + W[:3, 3], 2),
+      " thesis (Section 6.2, scaled by HL/200):",
+      np.round(np.array([-11.22, 152.341, -77.4]) * 0.95, 2))
+plot_plan(p, ball, opposing, title="Figures 6.2-6.3: ball rho = 27.5 mm, PH2, fingertips on the "
+          "equator (thumb CMC ab/ad read as [-60, 0] deg)")
+plt.show()
+""")
+
+md("""
+## Two hands: the basketball
+
+D = 240 mm > HL = 190 mm, so the planner uses both hands (the left hand is the mirror image of
+the right); each hand puts its five fingertips on the ball.
+""")
+
+code("""
+bb = library["basketball"]
+p = plan(hand, bb, "hold")
+print(p.explanation)
+assert p.hands == 2 and {hg.side for hg in p.hand_grasps} == {"right", "left"}
+for hg in p.hand_grasps:
+    assert len(hg.contacts) == 5 and max(c.distance for c in hg.contacts) < 0.5
+plot_plan(p, bb, hand, title="Basketball: two hands (D = 240 mm > HL = 190 mm), PH4 each")
+plt.show()
+big = Hand(hl=250.0)
+print("with HL = 250 mm:", hands_needed(bb.parts["ball"].shape.size, big.hl), "hand")
+""")
+
+md("""
+## Stability: the tall bottle (Section 5.5)
+
+Tilting by s about the base edge (radius r) with the centre of mass at height h and a push F at
+height H: V(s) = W (r sin s + h cos s) - F H sin s. The bottle stays up while dV/ds(0+) > 0;
+the tilted equilibrium s* has d²V/ds² < 0 (unstable). A touch of 1 N on the cap would tip the
+empty bottle over, so the planner touches its side low down instead.
+""")
+
+code("""
+bottle = library["bottle"]
+W, r, h = bottle.weight, bottle.stability.base_radius, float(bottle.center_of_mass[2])
+for H in (324.0, 150.0, 40.0):
+    c = tipping_check(W, r, h, bottle.stability.push_force, H)
+    print(f"push 1 N at {H:5.0f} mm: {c.verdict}")
+c = tipping_check(W, r, h, 1.0, 40.0)
+assert classify_equilibrium(c.potential, c.tipping_angle) == "unstable"
+p = plan(hand, bottle, "touch")
+print(p.explanation)
+assert p.part == "body" and "refused" in p.explanation
+""")
+
+md("""
+## Reachability (Section 5.7)
+
+With the wrist kept where it is (`place_wrist=False`), an object out of reach gives a verdict
+and the correction: how far and in which direction the wrist must move.
+""")
+
+code("""
+far_mug = dataclasses.replace(mug, initial_position=np.array([600.0, 200.0, 0.0]))
+p = plan(hand, far_mug, "move", place_wrist=False)
+print(p.explanation.splitlines()[-1])
+print("wrist correction (mm):", np.round(p.wrist_correction, 1))
+assert not p.reachable and p.q is None and np.linalg.norm(p.wrist_correction) > 500
+""")
+
+md("""
+## Notes on the thesis
+
+* Section 5.7 prints the precision-handling finger bands as PL1..PL4 (PL is pull); they are
+  PH1..PH4. Section 5.6 likewise calls the key's pinch "PL1" (it is PI1).
+* Section 6.4 uses ρ = 80 mm for the mug's side and top although a one-handed mug is about
+  80 mm across: the number reads as the diameter, while the sphere rule of Section 5.7 uses the
+  radius. The mug file sets ρ = 80 mm for its side and top to reproduce PH4.
+* Chapter 5's "SVM" is a perceptron (SPEC §10, misprint 7); Section 5.7 uses satlins, Section
+  6.3 hardlim: both give the same decisions here.
+* The thesis's ball grasp needs an opposing thumb; with Table 4.1's thumb CMC ab/ad range and the
+  model's D-H sign the thumb cannot reach the fingers (see above).
+""")
+
+nb = nbf.v4.new_notebook()
+nb["cells"] = cells
+nb["metadata"]["kernelspec"] = {"name": "python3", "display_name": "Python 3",
+                                "language": "python"}
+Path(__file__).with_name("04_grasping.ipynb").write_text(nbf.writes(nb))
+print("wrote notebooks/04_grasping.ipynb")
