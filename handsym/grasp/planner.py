@@ -204,6 +204,8 @@ def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Pla
     for h, s in zip(hands, specs):
         hg = method(h, obj, s, part, fingers, side=h.side)
         synthesis.check_grasp(obj, h, hg)
+        if spec.method != "wrap":
+            hg = _whole_hand_ik(h, obj, hg)
         grasps.append(hg)
     for hg in grasps:
         steps.extend(hg.notes)
@@ -255,6 +257,40 @@ def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Pla
                 first.object_T_wrist if reachable else None, first.q if reachable else None,
                 first.contacts if reachable else (), "\n".join(steps),
                 world_grasps if reachable else (), correction, com_T_wrist, stab)
+
+
+def _whole_hand_ik(hand, obj, hg: HandGrasp) -> HandGrasp:
+    """All 25 angles by the IK module (``hand.ik_hand``, least discomfort) for the fingertip
+    targets the synthesis found; kept only if it passes the same checks (no penetration,
+    limits, contacts within 0.5 mm), else the synthesis's own angles stay (and the notes say
+    why)."""
+    if not hasattr(hand, "ik_hand"):
+        return replace(hg, notes=hg.notes + ("angles: the planner's damped least squares "
+                                             "(no handsym.ik)",))
+    T = hg.object_T_wrist
+    Ti = np.linalg.inv(T)
+    targets = {c.finger: Ti[:3, :3] @ c.target + Ti[:3, 3] for c in hg.contacts}
+    try:
+        res = hand.ik_hand(targets, q=hg.q, q0=hg.q, objective="discomfort", tol=1e-3)
+    except (ValueError, RuntimeError) as exc:
+        return replace(hg, notes=hg.notes + (f"angles: the planner's (ik_hand failed: {exc})",))
+    if not res.success:
+        return replace(hg, notes=hg.notes + ("angles: the planner's damped least squares "
+                                             "(ik_hand did not reach every target)",))
+    q = np.array(res.q, dtype=float)
+    tips = hand.fingertips(q) @ T[:3, :3].T + T[:3, 3]
+    from handsym.model import FINGER_NAMES
+
+    contacts = tuple(Contact(c.finger, c.segment, c.target,
+                             tips[FINGER_NAMES.index(c.finger)], c.side) for c in hg.contacts)
+    cand = HandGrasp(hg.side, T, q, contacts, hg.notes)
+    try:
+        synthesis.check_grasp(obj, hand, cand)
+    except GraspError as exc:
+        return replace(hg, notes=hg.notes + (f"angles: the planner's damped least squares "
+                                             f"(the least-discomfort IK solution fails: {exc})",))
+    return replace(cand, notes=hg.notes + ("angles: whole-hand IK (hand.ik_hand, IPOPT, least "
+                                           "discomfort) for the fingertip targets",))
 
 
 def _reachable(hand, finger, point_wrist) -> tuple[bool, float]:

@@ -341,8 +341,8 @@ def _close_joint(hand, obj, q, T, finger, j, steps=48):
     k0 = list(hand.finger_joints(finger)).index(j)
 
     def min_sd(Qs):
-        fr = hand.frames(Qs)[finger]  # (N, n+2, 4, 4)
-        pts = fr[:, k0 + 1:, :3, 3] @ T[:3, :3].T + T[:3, 3]  # the joint and beyond
+        fr = hand.frames(Qs)[finger]  # (N, n+1, 4, 4): D-H frames 0..n
+        pts = fr[:, k0:, :3, 3] @ T[:3, :3].T + T[:3, 3]  # the joint and beyond
         out = []
         for P in pts:
             out.append(obj.signed_distance(sample_chain(P)).min())
@@ -410,7 +410,8 @@ def wrap(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     P0 = part.shape.point(*spec.at)
     long = ("index", "middle", "ring", "small")
     fr0 = hand.frames(hand.neutral_posture)
-    mcp = np.array([fr0[f][FINGERS[f].joints.index(f"{f}_mcp_flex") + 1, :3, 3] for f in long])
+    # frame k-1's origin is where joint k turns (entry k of Hand.frames: D-H frames 0..n)
+    mcp = np.array([fr0[f][FINGERS[f].joints.index(f"{f}_mcp_flex"), :3, 3] for f in long])
     anchor = np.array([mcp[:, 0].mean(), mcp[:, 1].mean() - spec.options.get("depth", 10.0),
                        -spec.options.get("standoff", 12.0)])
     T = pose(R, P0 - R @ anchor)
