@@ -88,10 +88,26 @@ def export_files(hand, out: Path) -> list[str]:
             "metres, radians, the 25 joints named as in handsym"]
 
 
+def grasping(hand, out: Path) -> list[str]:
+    """Thesis Figure 6.5: the mug, drink -> the handle; one figure and the plan as JSON."""
+    from handsym.grasp import load_object, plan
+    from handsym.grasp.plotting import plot_plan
+
+    mug = load_object("mug")
+    p = plan(hand, mug, "drink", temperature="hot")
+    plot_plan(p, mug, hand, path=out / "grasp_mug_drink.png")
+    (out / "grasp_mug_drink.json").write_text(json.dumps(p.to_dict(), indent=2))
+    worst = max(c.distance for c in p.contacts)
+    return [f"mug, drink, hot: {p.action} on the {p.part} with {', '.join(p.fingers)}",
+            f"{len(p.contacts)} contacts on the surface (worst {worst:.3f} mm)",
+            "wrote grasp_mug_drink.png, grasp_mug_drink.json"]
+
+
 #: The demo's steps, in order: (title, function).
 STEPS = [("forward kinematics", forward_kinematics),
          ("inverse kinematics", inverse_kinematics),
-         ("export URDF and MJCF", export_files)]
+         ("export URDF and MJCF", export_files),
+         ("task-oriented grasping", grasping)]
 
 
 def run(args) -> int:
