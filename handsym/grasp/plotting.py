@@ -55,6 +55,11 @@ def draw_object(ax, obj, view="front", offset=None, color="0.75", alpha=0.6):
 
     for part in obj.parts.values():
         S = part.shape.sample_surface(40).reshape(-1, 3) + off
+        if part.shape.kind == "box":  # its corners (the sampled directions miss them)
+            half = np.asarray(part.shape.extent) / 2
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
+                                for sz in (-1, 1)]) * half
+            S = corners @ part.shape.rotation.T + part.shape.center + off
         if part.shape.kind == "torus":
             # a ring is not convex: fill hulls of short stretches of its tube
             grid = part.shape.sample_surface(40) + off
