@@ -447,3 +447,44 @@ def test_cli_grasp_and_objects(capsys, tmp_path):
     assert main(["grasp", "mug", "--task", "juggle"]) == 2
     assert "unknown task" in capsys.readouterr().err
     assert ATTRIBUTES[0] == "task"
+
+
+def test_penetration_and_limits_are_errors_not_results():
+    from handsym.grasp.synthesis import HandGrasp, check_grasp
+
+    mug = load_object("mug")
+    good = plan(HAND, mug, "move")
+    hg = good.hand_grasps[0]
+    check_grasp(mug, HAND, hg)  # the plan's own grasp passes
+    # the same posture with the wrist pushed 30 mm into the mug along the palm's normal
+    T = np.array(hg.object_T_wrist)
+    T[:3, 3] -= 30.0 * T[:3, 2]
+    with pytest.raises(GraspError, match="penetrates the object"):
+        check_grasp(mug, HAND, HandGrasp("right", T, hg.q, ()))
+    q = np.array(hg.q)
+    q[7] = HAND.joint_limits[7, 1] + 0.1
+    with pytest.raises(GraspError, match="outside their limits"):
+        check_grasp(mug, HAND, HandGrasp("right", hg.object_T_wrist, q, ()))
+
+
+hypothesis = pytest.importorskip("hypothesis")
+st = hypothesis.strategies
+
+
+@hypothesis.given(st.lists(st.floats(-3, 3), min_size=10, max_size=10), st.floats(-2, 2),
+                  st.lists(st.sampled_from((-1.0, 0.0, 1.0)), min_size=10, max_size=10))
+def test_satlins_and_hardlim_take_the_same_decisions(w, b, z):
+    from handsym.grasp.decision import Perceptron
+
+    hl = Perceptron("a", tuple(w), b, "hardlim")
+    sl = Perceptron("a", tuple(w), b, "satlins")
+    assert hl.fires(z) == sl.fires(z) == (hl.output(z) == 1.0)
+    assert (sl.output(z) >= 0) == hl.fires(z) and -1.0 <= sl.output(z) <= 1.0
+
+
+@hypothesis.given(st.floats(0.0, 2 * math.pi), st.floats(0.01, math.pi - 0.01),
+                  st.floats(1.0, 200.0))
+def test_sphere_normal_is_radial(u, v, r):
+    s = Sphere(np.array([1.0, 2.0, 3.0]), np.eye(3), radius=r)
+    n = s.normal(u, v)
+    np.testing.assert_allclose(n, (s.point(u, v) - s.center) / r, atol=1e-6)

@@ -1,0 +1,75 @@
+"""Grasp-planner benchmark: wall time of ``plan`` per library object and task.
+
+Per case: the median of R runs of ``plan(hand, obj, task)`` (the placement searches, the
+batched least-squares solves, the whole-hand IK and the checks), beside a baseline measured in
+the same run: one ``hand.ik_hand`` call (IPOPT, least discomfort) for the plan's own fingertip
+targets, i.e. what the final IK step alone costs. Cases that end in a GraspError (the thumb
+cannot oppose, see docs/grasping.md) are timed to the refusal.
+
+Run: ``python benchmarks/bench_grasp.py [R]`` (default 5 runs per case).
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from handsym.grasp import GraspError, library_names, load_object, plan
+from handsym.hand import Hand
+
+
+def _time(f, runs):
+    out = []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        f()
+        out.append(time.perf_counter() - t0)
+    return statistics.median(out)
+
+
+def run(runs: int = 5) -> str:
+    hand = Hand()
+    plan(hand, "mug", "drink")  # warm the caches (generated functions, sampled workspace)
+    rows = ["## Grasp planner", "",
+            f"Median of {runs} runs, HL 190 mm, HB 90 mm. Baseline: one `hand.ik_hand` (IPOPT, "
+            "discomfort) for the plan's fingertip targets.", "",
+            "| object | task | result | plan (ms) | ik_hand baseline (ms) |",
+            "|---|---|---|---|---|"]
+    for name in library_names():
+        obj = load_object(name)
+        for task in obj.tasks:
+            try:
+                p = plan(hand, obj, task)
+                result = f"{p.action} on the {p.part}"
+            except GraspError:
+                p, result = None, "refused (thumb)"
+
+            def once(obj=obj, task=task):
+                try:
+                    plan(hand, obj, task)
+                except GraspError:
+                    pass
+
+            t_plan = _time(once, runs)
+            base = "-"
+            if p is not None and hasattr(hand, "ik_hand"):
+                hg = p.hand_grasps[0]
+                Ti = np.linalg.inv(hg.object_T_wrist)
+                targets = {c.finger: Ti[:3, :3] @ c.target + Ti[:3, 3] for c in hg.contacts
+                           if c.segment == "distal"}
+                if targets:
+                    h = hand if hg.side == hand.side else Hand(side=hg.side)
+
+                    def ik(h=h, targets=targets):
+                        h.ik_hand(targets, objective="discomfort")
+
+                    base = f"{1e3 * _time(ik, runs):.1f}"
+            rows.append(f"| {name} | {task} | {result} | {1e3 * t_plan:.0f} | {base} |")
+    return "\n".join(rows) + "\n"
+
+
+if __name__ == "__main__":
+    print(run(int(sys.argv[1]) if len(sys.argv) > 1 else 5))
