@@ -18,6 +18,7 @@ import time
 import numpy as np
 
 from handsym.grasp import GraspError, library_names, load_object, plan
+from handsym.grasp.planner import other_hand
 from handsym.hand import Hand
 
 
@@ -61,7 +62,7 @@ def run(runs: int = 5) -> str:
                 targets = {c.finger: Ti[:3, :3] @ c.target + Ti[:3, 3] for c in hg.contacts
                            if c.segment == "distal"}
                 if targets:
-                    h = hand if hg.side == hand.side else Hand(side=hg.side)
+                    h = hand if hg.side == hand.side else other_hand(hand)
 
                     def ik(h=h, targets=targets):
                         h.ik_hand(targets, objective="discomfort")

@@ -66,6 +66,14 @@ class Plan:
         }
 
 
+def other_hand(hand):
+    """The same hand model (limits and all) on the other side: the mirror image."""
+    from handsym.hand import Hand
+
+    other = "left" if hand.side == "right" else "right"
+    return Hand.from_model(replace(hand.model, side=other))
+
+
 def _attributes(obj: GraspObject, task: str, given: dict) -> dict:
     enc = obj.decision.encoding
     attrs = {}
@@ -195,10 +203,7 @@ def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Pla
     hands = [hand]
     specs = [spec]
     if n_hands == 2:
-        from handsym.hand import Hand
-
-        other = "left" if hand.side == "right" else "right"
-        hands.append(Hand(hand.hl, hand.hb, preset=hand.preset, side=other))
+        hands.append(other_hand(hand))
         specs.append(_antipodal(spec, part))
     grasps = []
     for h, s in zip(hands, specs):

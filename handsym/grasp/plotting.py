@@ -123,7 +123,7 @@ def plot_plan(plan, obj, hand, path=None, views=("front", "side", "top"), title=
         matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    from handsym.hand import Hand
+    from handsym.grasp.planner import other_hand
 
     if not plan.reachable:
         raise ValueError("the plan is not reachable: there is no posture to draw")
@@ -131,10 +131,8 @@ def plot_plan(plan, obj, hand, path=None, views=("front", "side", "top"), title=
     axes = np.atleast_1d(axes)
     hands = []
     for hg in plan.hand_grasps:
-        h = Hand(hand.hl, hand.hb, preset=hand.preset, side=hg.side,
-                 wrist_pose=hg.object_T_wrist)
-        if hg.side == hand.side:
-            h = hand.with_wrist_pose(hg.object_T_wrist)
+        h = hand if hg.side == hand.side else other_hand(hand)
+        h = h.with_wrist_pose(hg.object_T_wrist)
         hands.append((h, hg))
     for ax, view in zip(axes, views):
         (i, j), (xl, yl) = VIEWS[view]

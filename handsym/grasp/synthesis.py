@@ -170,10 +170,13 @@ def _cloud_seeds(hand, finger, shape, T, k=8) -> np.ndarray:
 def thumb_index_gap(hand) -> float:
     """The smallest distance (mm) between the thumb's and the index's fingertips over the
     sampled postures: how close the model's thumb can come to opposing the index."""
-    Q, tips = cloud(hand)
-    th, ix = tips[::4, 0], tips[::4, 1]
-    return float(min(np.linalg.norm(th[k:k + 500, None] - ix[None], axis=2).min()
-                     for k in range(0, len(th), 500)))
+    key = (hand.hl, hand.hb, hand.preset, hand.side, hand.joint_limits.tobytes(), "gap")
+    if key not in _MASKS:
+        Q, tips = cloud(hand)
+        th, ix = tips[::4, 0], tips[::4, 1]
+        _MASKS[key] = float(min(np.sqrt(((th[k:k + 500, None] - ix[None]) ** 2).sum(-1)).min()
+                                for k in range(0, len(th), 500)))
+    return _MASKS[key]
 
 
 def _opposition_hint(hand, fingers) -> str:
@@ -238,20 +241,22 @@ _VOXEL = 5.0  # mm
 _MASKS: dict = {}
 
 
-def _reach_voxels(hand, finger: str) -> set:
-    """Voxels (5 mm) holding fingertips of ``finger`` in sampled postures: a fast test of
-    whether a point may be reachable (the IK decides)."""
+def _voxel_keys(P) -> np.ndarray:
+    v = np.floor(np.asarray(P, dtype=float) / _VOXEL).astype(np.int64) + 512
+    return (v[..., 0] * 1024 + v[..., 1]) * 1024 + v[..., 2]
+
+
+def _reach_voxels(hand, finger: str) -> np.ndarray:
+    """Sorted keys of the 5 mm voxels holding fingertips of ``finger`` in sampled postures: a
+    fast test of whether a point may be reachable (the IK decides)."""
     key = (hand.hl, hand.hb, hand.preset, hand.side, hand.joint_limits.tobytes(), finger)
     if key not in _MASKS:
-        tips = workspace_cloud(hand, finger)
-        _MASKS[key] = set(map(tuple, np.floor(tips / _VOXEL).astype(int)))
+        _MASKS[key] = np.unique(_voxel_keys(workspace_cloud(hand, finger)))
     return _MASKS[key]
 
 
 def _maybe_reachable(hand, finger, P) -> np.ndarray:
-    mask = _reach_voxels(hand, finger)
-    v = np.floor(np.asarray(P) / _VOXEL).astype(int)
-    return np.array([tuple(x) in mask for x in v.reshape(-1, 3)]).reshape(v.shape[:-1])
+    return np.isin(_voxel_keys(P), _reach_voxels(hand, finger))
 
 
 def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
@@ -498,9 +503,10 @@ def _onto_surface(hand, finger, shape, T, iterations=100, obj=None):
     if ok.any():
         k = int(np.argmin(np.where(ok, np.linalg.norm(Q - hand.neutral_posture[idx], axis=1),
                                    np.inf)))
-    else:
-        k = int(np.argmin(err))
-    return Q[k].copy(), cp[k], float(err[k])
+        return Q[k].copy(), cp[k], float(err[k])
+    k = int(np.argmin(err))
+    # nothing arrived from outside the object: report it as not reached
+    return Q[k].copy(), cp[k], max(float(err[k]), 1.0)
 
 
 def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
@@ -530,7 +536,7 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         if not all(_near_surface(part.shape, T, clouds[f]) for f in fingers):
             continue
         tried += 1
-        if tried > 12:
+        if tried > 30:
             break
         q = hand.neutral_posture.copy()
         targets, short = {}, {}
@@ -556,7 +562,8 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     raise GraspError(f"no palm distance gives a grasp of the {part.name} ({last})")
 
 
-def _anchored(hand, obj, R, targets, fingers, preferred, side, what) -> HandGrasp:
+def _anchored(hand, obj, R, targets, fingers, preferred, side, what,
+              tries: int = 40) -> HandGrasp:
     """Fixed targets (object frame): place the wrist so that the targets' mean sits at a point
     of the wrist frame, trying the points nearest ``preferred`` (mm, wrist frame) where every
     finger may reach its target, until the IK reaches all and nothing penetrates."""
@@ -569,7 +576,7 @@ def _anchored(hand, obj, R, targets, fingers, preferred, side, what) -> HandGras
         ok &= _maybe_reachable(hand, f, grid + rel[f])
     anchors = sorted(grid[ok], key=lambda g: float(np.linalg.norm(g - preferred)))
     last = "no wrist placement where every finger may reach"
-    for a in anchors[:40]:
+    for a in anchors[:tries]:
         T = pose(R, centre - R @ a)
         q, left = _solve_tips(hand, T, targets)
         if left:
@@ -601,11 +608,24 @@ def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     x = -N
     R = np.column_stack([x, y, np.cross(x, y)])
     others = [f for f in fingers if f != "thumb"]
-    targets = {"thumb": P0}
-    for k, f in enumerate(others):
-        targets[f] = P1 + y * (-12.0 * k)  # further fingers below the first
-    return _anchored(hand, obj, R, targets, fingers, np.array([-35.0, 100.0, -45.0]), side,
-                     f"pinch of the {part.name} between thumb and {', '.join(others)}")
+    what = f"pinch of the {part.name} between thumb and {', '.join(others)}"
+    # On a thin part a fingertip in the middle of the face may lay its distal segment along
+    # the face (inside the part): points of the opposite face nearer its edges come next.
+    z = np.cross(x, y)
+    shifts = [(0.0, 0.0)] + [(a, b) for a in (-8.0, 8.0, 0.0) for b in (-8.0, 8.0, 0.0)
+                             if (a, b) != (0.0, 0.0)]
+    last = None
+    for a, b in shifts:
+        targets = {"thumb": P0}
+        for k, f in enumerate(others):
+            p = P1 + a * y + b * z + y * (-12.0 * k)  # further fingers below the first
+            targets[f] = part.shape.closest_point(p)
+        try:
+            return _anchored(hand, obj, R, targets, fingers, np.array([-35.0, 100.0, -45.0]),
+                             side, what, tries=40 if (a, b) == (0.0, 0.0) else 10)
+        except GraspError as exc:
+            last = exc
+    raise last
 
 
 def touch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
