@@ -51,7 +51,7 @@ def run(args) -> int:
         else:
             print(f"handsym grasp: no grasp: {exc}")
         return 1
-    if args.plot is not None:
+    if args.plot is not None and p.reachable:
         from handsym.grasp.plotting import plot_plan
 
         args.plot.parent.mkdir(parents=True, exist_ok=True)
@@ -64,6 +64,8 @@ def run(args) -> int:
     print()
     print(p.explanation)
     if not p.reachable:
+        if args.plot is not None:
+            print(f"no figure written to {args.plot}: the object is out of reach")
         return 1
     from handsym.model import JOINT_NAMES
 
