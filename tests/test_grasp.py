@@ -496,3 +496,19 @@ def test_sphere_normal_is_radial(u, v, r):
     s = Sphere(np.array([1.0, 2.0, 3.0]), np.eye(3), radius=r)
     n = s.normal(u, v)
     np.testing.assert_allclose(n, (s.point(u, v) - s.center) / r, atol=1e-6)
+
+
+def test_palm_normal_orientation():
+    from handsym.grasp.synthesis import palm_normal
+
+    n = np.array([0.0, 0.6, 0.8])
+    np.testing.assert_allclose(palm_normal(n), -n)  # the palm faces the surface: ε = -1
+    np.testing.assert_allclose(palm_normal(n, np.array([[2.0, 1.0], [0.0, 3.0]])), n)
+    with pytest.raises(ValueError, match="singular"):
+        palm_normal(n, np.zeros((2, 2)))
+    # the plan's palm (-z of the wrist) points along N_H = -N_o at the grasp point
+    mug = load_object("mug")
+    p = plan(HAND, mug, "move", weight="heavy")
+    spec = mug.grasps["side"]
+    N = mug.parts["side"].shape.normal(*spec.at)
+    np.testing.assert_allclose(-p.wrist_pose[:3, 2], -N, atol=1e-9)

@@ -76,6 +76,23 @@ class HandGrasp:
 # Geometry helpers
 # --------------------------------------------------------------------------------------------
 
+#: ∂(u, v)/∂(u1, v1) of the hand's surface parameters against the object's: the palm faces
+#: the object, so one parameter runs the other way (eq. 5.5) and ε = -1 (eq. 5.7).
+PALM_FACING_JACOBIAN = np.diag([1.0, -1.0])
+
+
+def palm_normal(object_normal, jacobian=PALM_FACING_JACOBIAN) -> np.ndarray:
+    """N_H = ε N_o with ε = sign |∂(u, v)/∂(u1, v1)| (eqs. 5.6, 5.7): the hand surface's unit
+    normal from the object's, same orientation if the Jacobian is positive, opposed if
+    negative. Raises ``ValueError`` for a singular reparametrization."""
+    d = float(np.linalg.det(np.asarray(jacobian, dtype=float)))
+    if abs(d) < 1e-12:
+        raise ValueError("the reparametrization (u1, v1) -> (u, v) is singular: its Jacobian "
+                         "determinant is 0")
+    n = np.asarray(object_normal, dtype=float)
+    return math.copysign(1.0, d) * n / np.linalg.norm(n)
+
+
 def rotation(z_axis, y_hint) -> np.ndarray:
     z = np.asarray(z_axis, dtype=float)
     z = z / np.linalg.norm(z)
@@ -289,7 +306,7 @@ def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
 
     c0 = THESIS_BALL_INDEX * hand.hl / 200.0 * mirror - rho * u(a0)
     N = part.shape.normal(*spec.at)
-    R = rotation(N, spec.fingers_along)
+    R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
     grid = np.stack(np.meshgrid(np.arange(-90.0, 61.0, 5.0), np.arange(0.0, 181.0, 5.0),
                                 np.arange(-95.0, -24.0, 5.0), indexing="ij"), -1).reshape(-1, 3)
     grid = grid * mirror
@@ -411,7 +428,7 @@ def wrap(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     thumb closes the same way from a palmar-abducted start.
     """
     N = part.shape.normal(*spec.at)
-    R = rotation(N, spec.fingers_along)
+    R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
     P0 = part.shape.point(*spec.at)
     long = ("index", "middle", "ring", "small")
     fr0 = hand.frames(hand.neutral_posture)
@@ -518,7 +535,7 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     neutral posture onto its nearest surface point) without any segment entering the object.
     """
     N = part.shape.normal(*spec.at)
-    R = rotation(N, spec.fingers_along)
+    R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
     C = part.shape.centroid
     tips = _cupped_tips(hand)
     sel = [FINGER_NAMES.index(f) for f in fingers]
@@ -631,7 +648,7 @@ def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
 def touch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """The index fingertip on ``X(u, v)`` (Section 5.7: touch uses the index)."""
     N = part.shape.normal(*spec.at)
-    R = rotation(N, spec.fingers_along)
+    R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
     P0 = part.shape.point(*spec.at)
     tip = _cupped_tips(hand)[FINGER_NAMES.index("index")]
     return _anchored(hand, obj, R, {"index": P0}, ["index"], tip, side,
