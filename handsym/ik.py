@@ -20,8 +20,9 @@ Two solvers, both on the generated fingertip and Jacobian functions:
   steepest-descent steps while the fingertip is far from the target, Levenberg-Marquardt damped
   (damping ∝ residual, so it vanishes at the solution and the convergence stays quadratic) where
   the Jacobian is singular, and projected onto the joint limits (joints pushed against a limit
-  drop out of the step). The whole iteration is one CasADi function (``fold``), so a solve is a
-  single call; batches are one mapped call.
+  drop out of the step). The iteration is a generated CasADi function (``fold`` of
+  ``NEWTON_CHUNK`` steps, called again while a target is still converging), so a solve is
+  usually one call; batches are one mapped call per chunk.
 
 Couplings (eqs. 6.1-6.3, ``coupled=True``) are eliminated: the dependent joint is written in
 terms of its independent one, and the dependent joint's limits become limits of the independent
@@ -45,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from handsym import _functions
-from handsym.model import COUPLINGS, FINGER_NAMES, FINGERS, JOINT_NAMES, N_JOINTS, check_name
+from handsym.model import COUPLINGS, FINGER_NAMES, FINGERS, N_JOINTS, check_name
 
 METHODS = ("ipopt", "newton")
 OBJECTIVES = ("distance", "discomfort")
@@ -67,6 +68,10 @@ _IPOPT_OPTIONS = {
     # A zero-residual target must be met to ~1e-9 mm; this keeps IPOPT from stopping early.
     "ipopt.acceptable_iter": 0,
 }
+#: IPOPT results closer than this (mm) but not on the target get a projected Newton polish,
+#: which drives the residual below 1e-2 * _POLISH_TOL.
+_POLISH_BELOW_MM = 1e-2
+_POLISH_TOL = 1e-8
 _IPOPT_CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _IPOPT_INFEASIBLE = ("Infeasible_Problem_Detected", "Restoration_Failed",
                      "Local_Infeasibility", "Search_Direction_Becomes_Too_Small")
@@ -262,9 +267,11 @@ def _solve3(A, b):
 def _newton_solver(finger: str, coupled: bool) -> ca.Function:
     """``NEWTON_CHUNK`` Newton-Raphson iterations as one CasADi function (``fold``).
 
-    Inputs: z (m), iterations so far, target (3), model parameters, z lower (m), z upper (m),
-    stop (mm), far (mm). Outputs: z, iterations used (frozen once the residual is below
-    ``stop``), the last step's size (rad), the fingertip at z (mm, model frame).
+    Input, packed in one vector: z (m), iterations so far, target (3), model parameters,
+    z lower (m), z upper (m), stop (mm), far (mm), use_cf (1: replace z[0] by the closed-form
+    ab/ad angle, index and middle only). Output, packed: z, iterations used (frozen
+    once the residual is below ``stop``), the last step's size (rad), the fingertip at z (mm,
+    model frame).
     """
     red = reduction(finger, coupled)
     n, m = red.E.shape
@@ -296,10 +303,11 @@ def _newton_solver(finger: str, coupled: bool) -> ca.Function:
         nr = Jm.T @ _solve3(Jm @ Jm.T + (ne + eps) * ca.DM.eye(3), e)
         return ca.if_else(is_far, sd, nr)
 
-    step = step_of(J)
-    # Joints at a limit whose step pushes outward leave the step (projected Newton).
-    blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, step < 0),
-                          ca.logic_and(z >= hi - 1e-12, step > 0))
+    # Joints at a limit that the descent direction Jᵀe pushes outward leave the step
+    # (projected Newton; the active set of the projected-gradient method).
+    g = J.T @ e
+    blocked = ca.logic_or(ca.logic_and(z <= lo + 1e-12, g < 0),
+                          ca.logic_and(z >= hi - 1e-12, g > 0))
     step = step_of(J @ ca.diag(1 - blocked))
     # No step longer than 0.5 rad: keeps the linearisation honest far from the solution.
     scale = ca.fmin(1, 0.5 / (ca.norm_inf(step) + eps))
@@ -310,14 +318,29 @@ def _newton_solver(finger: str, coupled: bool) -> ca.Function:
                        [ca.vertcat(z_next, it + ca.if_else(done, 0, 1),
                                    ca.if_else(done, last, ca.norm_inf(z_next - z)))])
     loop = body.fold(NEWTON_CHUNK)
-    z0, it0 = ca.SX.sym("z0", m), ca.SX.sym("it0")
-    out = loop(ca.vertcat(z0, it0, 0), ca.vertcat(t, p, lo, hi, stop, far))
+    z0, it0, use_cf = ca.SX.sym("z0", m), ca.SX.sym("it0"), ca.SX.sym("use_cf")
+    z_start = z0
+    if finger in CLOSED_FORM_FINGERS:
+        # The closed-form ab/ad angle (tan q = -dx/dy) as the start of the first joint, computed
+        # inside the function: one call from Python instead of two.
+        bx, by, bz, yaw = p[-4], p[-3], p[-2], p[-1]
+        rel = t - ca.vertcat(bx, by, bz)
+        d_local = ca.vertcat(ca.cos(yaw) * rel[0] + ca.sin(yaw) * rel[1],
+                             -ca.sin(yaw) * rel[0] + ca.cos(yaw) * rel[1], rel[2])
+        roots = _functions.function(f"{finger}_abd_roots")(d_local)
+        roots = ca.atan2(ca.sin(roots), ca.cos(roots))  # wrapped to (-pi, pi]
+        outside = ca.fmax(lo[0] - roots, 0) + ca.fmax(roots - hi[0], 0)
+        best = ca.if_else(outside[0] <= outside[1], roots[0], roots[1])
+        best = ca.fmin(ca.fmax(best, lo[0]), hi[0])
+        z_start = ca.vertcat(ca.if_else(use_cf, best, z0[0]), z0[1:])
+    out = loop(ca.vertcat(z_start, it0, 0), ca.vertcat(t, p, lo, hi, stop, far))
     tip_end = jac(E @ out[:m] + c, p)[0]
+    # One packed input and output: each argument of a call from Python costs a conversion.
     return ca.Function(f"{finger}_newton{'_coupled' if coupled else ''}",
-                       [z0, it0, t, p, lo, hi, stop, far],
-                       [out[:m], out[m], out[m + 1], tip_end],
-                       ["z0", "it0", "target", "p", "lo", "hi", "stop", "far"],
-                       ["z", "iterations", "last_step", "fingertip"])
+                       [ca.vertcat(z0, it0, t, p, lo, hi, stop, far, use_cf)],
+                       [ca.vertcat(out[:m], out[m], out[m + 1], tip_end)],
+                       ["z0_it0_target_p_lo_hi_stop_far_usecf"],
+                       ["z_iterations_laststep_fingertip"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -483,8 +506,7 @@ def reach(hand, finger: str) -> tuple[np.ndarray, float]:
     return origin, float(sum(hand.model.segment_lengths[finger][s] for s in chain.segments))
 
 
-def _starts(hand, finger: str, red: Reduction, lo: np.ndarray, hi: np.ndarray,
-            target: np.ndarray) -> np.ndarray:
+def _starts(hand, finger: str, red: Reduction, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Deterministic start points (k, m) for retries: neutral, mid-range, spread postures; the
     ab/ad joint aimed at the target."""
     idx = list(hand.finger_joints(finger))
@@ -522,20 +544,16 @@ def _finish(hand, finger, red, z, target_model, target_given, frame, tol, method
         if not message:
             message = (f"target not reached: the closest posture found leaves the fingertip "
                        f"{dist:.4g} mm away")
-    else:
+    elif solver_status in ("max_iterations", "infeasible_start"):
         status = solver_status
+    else:  # IPOPT's other failures (e.g. restoration failed) say nothing about reachability
+        status = "solver_failed"
+        message = message or f"the solver failed ({solver_status}); fingertip {dist:.4g} mm away"
     q.setflags(write=False)
     tip_frame = from_model_frame(hand, finger, tip_model[None], frame)[0]
     return IKResult(finger, q, success, dist, status, int(iterations), method, objective,
                     bool(coupled), frame, np.array(target_given, dtype=float), tip_frame,
                     float(tol), message)
-
-
-def q_full(hand, finger: str, q_finger: np.ndarray) -> np.ndarray:
-    """25 angles: the neutral posture with the finger's joints replaced."""
-    q = np.array(hand.neutral_posture, dtype=float)
-    q[list(hand.finger_joints(finger))] = q_finger
-    return q
 
 
 def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
@@ -558,7 +576,18 @@ def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
     status = ("converged" if rs in _IPOPT_CONVERGED else
               "max_iterations" if rs == "Maximum_Iterations_Exceeded" else
               "infeasible" if rs in _IPOPT_INFEASIBLE else "solver_failed")
-    return np.clip(z, lo, hi), int(stats["iter_count"]), status
+    z = np.clip(z, lo, hi)
+    iterations = int(stats["iter_count"])
+    # An interior-point iterate stays a hair inside its bounds: a target whose posture has
+    # joints exactly at their limits (a fully extended finger) ends up ~1e-6 mm short after the
+    # clip. A few projected Newton steps from there land on it exactly.
+    d = _distance(hand, finger, red, z[None], t)[0]
+    if _POLISH_BELOW_MM > d > 1e-2 * _POLISH_TOL:
+        Zp, its, _, dp, _ = _run_newton(hand, finger, red, coupled, t[None], z[None], lo, hi,
+                                        _POLISH_TOL)
+        if dp[0] < d:
+            z, iterations = Zp[0], iterations + int(its[0])
+    return z, iterations, status
 
 
 def _model_tips(hand, finger, red, Z):
@@ -573,17 +602,24 @@ def _distance(hand, finger, red, Z, t):
     return np.linalg.norm(_model_tips(hand, finger, red, Z) - t, axis=1)
 
 
-def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
+def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol, closed_form=False):
     """Newton from each row of Z0 (k, m) for each target of T (k, 3), in chunks of
     ``NEWTON_CHUNK`` iterations until every residual is below tol/100 or the limit is hit.
 
     Returns z (k, m), iterations (k,), status (k,) and the distances (k,) in mm.
     """
     F = _newton_solver(finger, coupled)
-    _, length = reach(hand, finger)
+    length = _setup(hand, finger, bool(coupled)).length
     k = len(T)
     p = hand.parameters(finger)
     stop, far = tol / 100.0, NEWTON_FAR_FRACTION * length
+    m = Z0.shape[1]
+    fixed = np.r_[p, lo, hi, stop, far, float(closed_form)]
+    X = np.empty((k, m + 4 + len(fixed)))
+    X[:, :m] = Z0
+    X[:, m] = 0.0
+    X[:, m + 1:m + 4] = T
+    X[:, m + 4:] = fixed
     Z = np.array(Z0, dtype=float)
     its = np.zeros(k)
     last = np.zeros(k)
@@ -592,15 +628,16 @@ def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
     todo = np.arange(k)
     while True:
         if len(todo) == 1:
-            j = todo[0]
-            z, it, ls, tip = F(Z[j], its[j], T[j], p, lo, hi, stop, far)
+            out = np.asarray(F(X[todo[0]])).reshape(1, -1)
         else:
-            z, it, ls, tip = F.map(len(todo))(Z[todo].T, its[todo][None], T[todo].T, p, lo, hi,
-                                              stop, far)
-        Z[todo] = np.asarray(z).T.reshape(len(todo), -1)
-        its[todo] = np.asarray(it).ravel()
-        last[todo] = np.asarray(ls).ravel()
-        tips[todo] = np.asarray(tip).T.reshape(len(todo), 3)
+            out = np.asarray(F.map(len(todo))(X[todo].T)).T
+        Z[todo] = out[:, :m]
+        its[todo] = out[:, m]
+        last[todo] = out[:, m + 1]
+        tips[todo] = out[:, m + 2:m + 5]
+        X[todo, :m] = Z[todo]
+        X[todo, m] = its[todo]
+        X[todo, -1] = 0.0  # the closed-form start applies to the first chunk only
         d_before = d.copy()
         d = np.linalg.norm(tips - T, axis=1)
         # Still iterating: residual above the stop, limit not reached, still moving and still
@@ -613,6 +650,35 @@ def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol):
     status = np.where(d <= stop, "converged",
                       np.where(its >= NEWTON_MAX_ITERATIONS, "max_iterations", "converged"))
     return Z, its.astype(int), status, d, tips
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """What one (hand, finger, coupled) solve needs that does not depend on the target."""
+
+    red: Reduction
+    idx: list
+    limits: np.ndarray  # (n, 2)
+    lo: np.ndarray  # bounds on the free joints
+    hi: np.ndarray
+    origin: np.ndarray  # the chain's first joint, model frame
+    length: float  # sum of the segment lengths
+    z_neutral: np.ndarray
+
+
+def _setup(hand, finger: str, coupled: bool) -> _Setup:
+    # A per-Hand memo: a Hand never changes, so neither does this.
+    memo = hand.__dict__.setdefault("_ik_setup", {})
+    key = (finger, coupled)
+    if key not in memo:
+        red = reduction(finger, coupled)
+        idx = list(hand.finger_joints(finger))
+        limits = hand.joint_limits[idx]
+        lo, hi = red.bounds(limits)
+        origin, length = reach(hand, finger)
+        memo[key] = _Setup(red, idx, limits, lo, hi, origin, length,
+                           np.clip(red.z(hand.neutral_posture[idx]), lo, hi))
+    return memo[key]
 
 
 def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "distance",
@@ -635,11 +701,9 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a positive distance in mm, got {tol!r}")
     targets, single = _as_targets(target)
-    red = reduction(finger, bool(coupled))
-    idx = list(hand.finger_joints(finger))
+    su = _setup(hand, finger, bool(coupled))
+    red, idx, lo, hi = su.red, su.idx, su.lo, su.hi
     n = len(idx)
-    limits = hand.joint_limits[idx]
-    lo, hi = red.bounds(limits)
     w = np.ones(n)
     if weights is not None:
         if objective != "discomfort":
@@ -658,10 +722,12 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
 
     # The start: q0 (the finger's n angles or all 25), else the neutral posture.
     infeasible = None
+    closed_form_in_newton = False
     if q0 is None:
-        Z0 = np.tile(red.z(hand.neutral_posture[idx]), (len(T), 1))
-        Z0 = np.clip(Z0, lo, hi)
-        if not hold:
+        Z0 = np.tile(su.z_neutral, (len(T), 1))
+        if method == "newton" and not coupled and not hold:
+            closed_form_in_newton = finger in CLOSED_FORM_FINGERS  # done inside the function
+        elif not hold:
             Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
     else:
         Q0, _ = hand._finger_q(finger, q0)
@@ -677,18 +743,18 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
 
     held = [red.free.index(FINGERS[finger].joints.index(name)) for name in hold]
     if held and len(Z0) > 1 and np.ptp(Z0[:, held], axis=0).max() > 0:
-        raise ValueError("hold needs one start posture q0 for every target")
+        raise ValueError("hold needs the same start value of the held joints for every target")
     if held:
         # A held joint is a variable whose bounds are both its start value.
         lo, hi = lo.copy(), hi.copy()
         lo[held] = hi[held] = Z0[0, held]
-    origin, length = reach(hand, finger)
-    out_of_reach = np.linalg.norm(T - origin, axis=1) > length * (1 + 1e-9)
+    out_of_reach = np.linalg.norm(T - su.origin, axis=1) > su.length * (1 + 1e-9)
     common = dict(method=method, objective=objective, coupled=bool(coupled))
 
     results = [None] * len(T)
     if method == "newton":
-        Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol)
+        Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol,
+                                             closed_form=closed_form_in_newton)
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = red.q(Zs[k])
@@ -703,7 +769,7 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             z, it, status, d, tip = Z[k], int(its[k]), str(st[k]), dist[k], tips[k]
             if d > tol and not out_of_reach[k]:
                 # Retry from several starts in one mapped call; keep the closest.
-                S0 = _starts(hand, finger, red, lo, hi, T[k])
+                S0 = _starts(hand, finger, red, lo, hi)
                 Zs, its_s, st_s, ds, tps = _run_newton(
                     hand, finger, red, coupled, np.tile(T[k], (len(S0), 1)), S0, lo, hi, tol)
                 b = int(np.argmin(ds))
@@ -727,7 +793,7 @@ def _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol, out_of_reach):
     d = _distance(hand, finger, red, z[None], t)[0]
     if d > tol and not out_of_reach:
         # A local minimum of the distance or a stall: retry from other starts, keep the closest.
-        for s in _starts(hand, finger, red, lo, hi, t):
+        for s in _starts(hand, finger, red, lo, hi):
             zs, its, sts = _run_ipopt(hand, finger, red, "distance", coupled, t, s, lo, hi, w)
             it += its
             ds = _distance(hand, finger, red, zs[None], t)[0]
@@ -836,4 +902,4 @@ def _as_posture(q, name):
 
 __all__ = ["IKResult", "IKBatchResult", "HandIKResult", "METHODS", "OBJECTIVES",
            "TARGET_FRAMES", "solve", "solve_hand", "reduction", "closed_form_abd",
-           "coupled_closed_form", "JOINT_NAMES"]
+           "coupled_closed_form"]
