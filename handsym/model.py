@@ -28,7 +28,9 @@ toward the palm (-z). A positive ab/ad angle of the fingers' MCP joints turns th
 the radial side (toward the thumb, -x in its base frame): that is the sign the thesis's own
 index example uses (Section 3.5, range -13..42 deg; Section 6.2, q6 = +6.95 deg for a target at
 local x = -7.3 mm). The same D-H sign is kept for every finger, so the printed ranges of
-Table 2.5 are used as [-first, +second] for all four fingers.
+Table 2.5 are used as [-first, +second] for all four fingers. The thumb's CMC ab/ad range of
+Table 4.1 (0..60 deg) is read as -60..0 deg: with the D-H sign of Figure 3.6 only that side lets
+the thumb oppose the fingers (see ``docs/model.md``).
 
 A left hand is the mirror image of the right one in the wrist frame's x = 0 plane.
 """
@@ -84,13 +86,19 @@ _FE = "flexion/extension"
 _T41 = "Table 4.1 (thumb range of motion)"
 _T25 = "Table 2.5 (finger range of motion; H = hyper-extension, negative)"
 _T33 = "Table 3.3 (natural position of the hand)"
+_THUMB_CMC_SIGN = (
+    "Table 4.1 prints 0(contact)..60; with the D-H sign of Figure 3.6 a positive q1 turns the "
+    "thumb away from the fingers in the palm plane, and only -60..0 lets the thumb oppose the "
+    "fingertips (and reproduces the ball grasp of Figures 6.2-6.3), so the range is read as "
+    "-60..0 deg (the sign is a convention the thesis leaves open, SPEC §5)")
 _CMC_SRC = ("not in the thesis: the author's ring/small CMC ranges as quoted in later code of "
             "the Sancho-Bru hand model (SPEC §5)")
 _ZERO_NEUTRAL = "Table 3.3 (no entry: taken as 0)"
 
 # name, finger, anatomical joint, motion, lower deg, upper deg, neutral deg, limit src, neutral src
 _JOINT_TABLE: tuple[tuple, ...] = (
-    ("thumb_cmc_abd", "thumb", "CMC", _AA, 0, 60, 0, _T41, _T33),
+    # Read as -60..0 (toward the palm): see _THUMB_CMC_SIGN.
+    ("thumb_cmc_abd", "thumb", "CMC", _AA, -60, 0, 0, _T41 + "; " + _THUMB_CMC_SIGN, _T33),
     ("thumb_cmc_flex", "thumb", "CMC", _FE, -25, 35, 0, _T41, _T33),
     ("thumb_mcp_abd", "thumb", "MCP", _AA, 0, 60, 0, _T41, _T33),
     ("thumb_mcp_flex", "thumb", "MCP", _FE, -10, 55, 30, _T41, _T33),

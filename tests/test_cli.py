@@ -37,9 +37,9 @@ def test_fk_positional_degrees(capsys):
     data = json.loads(capsys.readouterr().out)
     q = np.radians(np.full(25, 15.0))
     assert np.allclose(data["fingertips_mm"]["ring"], Hand().fingertips(q)[3])
-    # 15 deg exceeds only the ring CMC ranges (0..10 deg)
+    # 15 deg exceeds only the ring CMC ranges (0..10 deg) and the thumb CMC ab/ad (-60..0)
     violated = {v.split(":")[1].split("=")[0].strip() for v in data["limit_violations"]}
-    assert violated == {"ring_cmc_abd", "ring_cmc_flex"}
+    assert violated == {"ring_cmc_abd", "ring_cmc_flex", "thumb_cmc_abd"}
 
 
 def test_fk_reports_out_of_range_joints(capsys):

@@ -314,11 +314,12 @@ def test_unknown_frame(hand):
 def test_check_limits_reports_each_violation(hand):
     q = hand.neutral_posture.copy()
     q[hand.joint_names.index("index_pip_flex")] = math.radians(120)
-    q[hand.joint_names.index("thumb_cmc_abd")] = math.radians(-5)
+    q[hand.joint_names.index("thumb_cmc_abd")] = math.radians(-65)
     report = hand.check_limits(q)
     assert not report.ok
     got = {(v.joint, v.bound) for v in report.violations}
     assert got == {("index_pip_flex", "upper"), ("thumb_cmc_abd", "lower")}
+    assert {v.limit for v in report.violations} == {math.radians(100), math.radians(-60)}
     assert "index_pip_flex = 120.00 deg > upper limit 100.00 deg" in str(report)
     # computed anyway
     assert np.isfinite(hand.fingertips(q)).all()
