@@ -452,8 +452,8 @@ class HandModel:
 
     @property
     def all_parameters(self) -> np.ndarray:
-        """The five finger parameter vectors concatenated (thumb .. small)."""
-        return np.concatenate([self.parameters[f] for f in FINGER_NAMES])
+        """The five finger parameter vectors concatenated (thumb .. small), read-only."""
+        return _frozen(np.concatenate([self.parameters[f] for f in FINGER_NAMES]))
 
     def base_transform(self, finger: str) -> np.ndarray:
         """``wrist_T_base`` (4×4) of ``finger``, for the right hand."""
