@@ -1,5 +1,6 @@
 """Write notebooks/04_grasping.ipynb (run: python notebooks/make_04_grasping.py)."""
 
+import tempfile
 from pathlib import Path
 
 import nbformat as nbf
@@ -35,12 +36,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from handsym import Hand
-from handsym.grasp import GraspError, finger_number, hands_needed, load_library, plan
+from handsym.grasp import finger_number, hands_needed, load_library, plan
 from handsym.grasp.decision import fit
 from handsym.grasp.plotting import plot_plan
 from handsym.grasp.stability import classify_equilibrium, tipping_check
 from handsym.grasp.synthesis import thumb_index_gap
 
+plt.rcParams["figure.dpi"] = 60  # small stored figures
 hand = Hand()            # HL = 190 mm, HB = 90 mm (Section 5.5)
 library = load_library()
 print(f"{'object':<12}{'tasks':<14}{'V (cm³)':>9}{'W = Vγ (N)':>11}   centre of mass (mm)")
@@ -171,31 +173,20 @@ md("""
 ## The ball: precision grasp of Figures 6.2 and 6.3
 
 ρ = 27.5 mm, α = 0, β = 60°: the thumb, index and ring fingertips on the equator, the middle
-(and small) finger neutral. **With the joint limits as modelled the thumb cannot oppose the
-fingers**: the thumb CMC ab/ad range [0°, 60°] of Table 4.1, with the D-H sign of the model,
-turns the thumb away from the palm in the palm plane, and the thumb's fingertip never comes
-nearer than about 40 mm to the index's. The planner says so instead of returning a grasp.
-Reading that range as [-60°, 0°] (the sign of the D-H joint reversed) the thumb opposes, and the
-thesis's grasp comes out almost at the thesis's own placement (Section 6.2's index target).
+(and small) finger neutral, at the thesis's own placement: the index fingertip on Section 6.2's
+target [-11.22, 152.341, -77.4] mm (HL = 200 mm, z sign per SPEC §10 item 4), scaled by HL/200.
+The thumb opposes because the model reads Table 4.1's thumb CMC ab/ad range as -60..0°
+(docs/model.md). The thesis's own index angles for that target (Table 6.3, or the coupled
+Table 6.2) lay the distal segment 1.1-1.7 mm inside the ball; the planner takes the solution
+of the redundant finger nearest the neutral posture that stays out of it.
 """)
 
 code("""
 ball = library["ball"]
 gap = thumb_index_gap(hand)
 print(f"thumb to index, nearest over sampled postures: {gap:.1f} mm")
-try:
-    plan(hand, ball, "hold")
-    raise AssertionError("expected the model's thumb not to reach")
-except GraspError as exc:
-    print("as modelled:", exc)
-assert gap > 30
-
-lim = np.array(hand.joint_limits)
-lim[0] = [-lim[0, 1], -lim[0, 0]]
-lim.setflags(write=False)
-opposing = Hand.from_model(dataclasses.replace(hand.model, joint_limits=lim))
-print(f"thumb CMC ab/ad as [-60, 0] deg: thumb to index {thumb_index_gap(opposing):.1f} mm")
-p = plan(opposing, ball, "hold")
+assert gap < 5
+p = plan(hand, ball, "hold")
 print(p.explanation)
 W = np.linalg.inv(p.wrist_pose)
 centre = W[:3, :3] @ (ball.parts["ball"].shape.centroid + ball.initial_position) + W[:3, 3]
@@ -213,17 +204,48 @@ beta = ang(rel["index"], rel["ring"])
 print(f"angle index-ring = {beta:.2f} deg (beta), "
       f"index-thumb = {ang(rel['index'], rel['thumb']):.2f} deg")
 assert p.action == "PH2" and p.fingers == ("thumb", "index", "ring")
+assert "the thesis's placement (Section 6.2)" in p.explanation
 assert all(abs(v[2]) < 0.5 and abs(np.linalg.norm(v) - 27.5) < 0.5 for v in rel.values())
 assert abs(beta - 60) < 1 and abs(ang(rel["index"], rel["thumb"]) - 180) < 1
 for f in ("middle", "small"):
-    idx = list(opposing.finger_joints(f))
-    assert np.allclose(p.q[idx], opposing.neutral_posture[idx])
-index_tip = next(c for c in p.contacts if c.finger == "index").achieved
-print("index fingertip, wrist frame:", np.round(W[:3, :3] @ index_tip + W[:3, 3], 2),
-      " thesis (Section 6.2, scaled by HL/200):",
-      np.round(np.array([-11.22, 152.341, -77.4]) * 0.95, 2))
-plot_plan(p, ball, opposing, title="Figures 6.2-6.3: ball rho = 27.5 mm, PH2, fingertips on the "
-          "equator (thumb CMC ab/ad read as [-60, 0] deg)")
+    idx = list(hand.finger_joints(f))
+    assert np.allclose(p.q[idx], hand.neutral_posture[idx])
+index_tip = W[:3, :3] @ next(c for c in p.contacts if c.finger == "index").achieved + W[:3, 3]
+thesis_tip = np.array([-11.22, 152.341, -77.4]) * hand.hl / 200
+print("index fingertip, wrist frame:", np.round(index_tip, 2),
+      " thesis (Section 6.2, scaled by HL/200):", np.round(thesis_tip, 2))
+assert np.linalg.norm(index_tip - thesis_tip) < 0.5
+print("index angles (deg):", np.round(np.degrees(p.q[list(hand.finger_joints("index"))]), 2))
+plot_plan(p, ball, hand, title="Figures 6.2-6.3: ball rho = 27.5 mm, PH2, fingertips on the "
+          "equator")
+plt.show()
+""")
+
+md("""
+## The key: the lateral pinch of Figure 5.6 (PI1)
+
+"The virtual human is using the thumb and the index finger laterally" (Section 5.6): the bow
+(2.5 mm thick) lies against the radial side of the curled index's middle phalanx and the
+thumb's fingertip presses it from the other face. In the skeleton model the index's plane is
+the bow's face, the contact a point of the middle phalanx; the thumb's fingertip is one bow
+thickness toward the thumb. The thesis calls the action "PL1" there (a misprint: PL is pull).
+""")
+
+code("""
+key = library["key"]
+p = plan(hand, key, "turn")
+print(p.explanation)
+for c in p.contacts:
+    print(f"{c.finger:<6} {c.segment:<7} target {np.round(c.target, 2)}  "
+          f"reached {np.round(c.achieved, 2)}  gap {c.distance:.4f} mm")
+assert (p.action, p.part, p.fingers) == ("PI1", "bow", ("thumb", "index"))
+seg = {c.finger: c.segment for c in p.contacts}
+assert seg == {"thumb": "distal", "index": "middle"}
+x = {c.finger: c.achieved[0] for c in p.contacts}
+assert abs(x["thumb"] - 1.25) < 0.5 and abs(x["index"] + 1.25) < 0.5  # opposite faces
+assert max(c.distance for c in p.contacts) < 0.5
+plot_plan(p, key, hand, title="Figure 5.6: key, lateral pinch (PI1): thumb against the index's "
+          "middle phalanx")
 plt.show()
 """)
 
@@ -294,13 +316,25 @@ md("""
   radius. The mug file sets ρ = 80 mm for its side and top to reproduce PH4.
 * Chapter 5's "SVM" is a perceptron (SPEC §10, misprint 7); Section 5.7 uses satlins, Section
   6.3 hardlim: both give the same decisions here.
-* The thesis's ball grasp needs an opposing thumb; with Table 4.1's thumb CMC ab/ad range and the
-  model's D-H sign the thumb cannot reach the fingers (see above).
+* The thesis's ball grasp needs an opposing thumb. With Table 4.1's thumb CMC ab/ad range read
+  as printed (0..60°) and the D-H sign of Figure 3.6 the thumb cannot reach the fingers; the
+  model reads it as -60..0° (docs/model.md, "Thumb CMC ab/ad sign").
+* The thesis's index angles for the ball (Tables 6.2, 6.3) put the index's distal segment
+  1.1-1.7 mm inside the ball; the thesis does not check penetration.
 """)
 
 nb = nbf.v4.new_notebook()
 nb["cells"] = cells
 nb["metadata"]["kernelspec"] = {"name": "python3", "display_name": "Python 3",
                                 "language": "python"}
-Path(__file__).with_name("04_grasping.ipynb").write_text(nbf.writes(nb))
-print("wrote notebooks/04_grasping.ipynb")
+out = Path(__file__).with_name("04_grasping.ipynb")
+try:  # store the outputs (figures, tables); the test suite executes the notebook again
+    import nbclient
+
+    with tempfile.TemporaryDirectory() as tmp:  # the notebook writes no files here
+        nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
+                                resources={"metadata": {"path": tmp}}).execute()
+except ImportError:
+    print("nbclient is not installed: the notebook is written without outputs")
+out.write_text(nbf.writes(nb))
+print(f"wrote {out}")

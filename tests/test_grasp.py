@@ -31,20 +31,13 @@ from handsym.model import FINGER_NAMES, FINGERS
 HAND = Hand()
 
 
-def opposing_thumb_hand(hand=HAND):
-    """The hand with the thumb's CMC ab/ad range read as [-60°, 0°] (see docs/grasping.md):
-    with the range as modelled the thumb cannot reach the fingers."""
+def table_q1_hand(hand=HAND):
+    """A user-built hand with the thumb's CMC ab/ad range as Table 4.1 prints it, 0..60 deg
+    (the model reads it as -60..0 deg, docs/model.md): its thumb cannot oppose the fingers."""
     lim = np.array(hand.joint_limits)
     lim[0] = [-lim[0, 1], -lim[0, 0]]
     lim.setflags(write=False)
     return Hand.from_model(dataclasses.replace(hand.model, joint_limits=lim))
-
-
-def thumb_can_oppose(hand) -> bool:
-    Q = hand.random_postures(3000, rng=0)
-    T = hand.fingertips(Q)
-    d = np.linalg.norm(T[:, None, 0] - T[None, ::3, 1], axis=2)
-    return d.min() < 20.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -354,28 +347,26 @@ def _check_plan_geometry(p, obj, hand):
 
 
 CASES = [(n, t) for n in library_names() for t in load_object(n).tasks]
-HANDS = {"as modelled": HAND, "thumb q1 reversed": opposing_thumb_hand()}
 
 
-@pytest.mark.parametrize("hand_name", sorted(HANDS))
 @pytest.mark.parametrize("name,task", CASES)
-def test_every_library_grasp(name, task, hand_name):
-    hand = HANDS[hand_name]
+def test_every_library_grasp(name, task):
     obj = load_object(name)
-    needs_opposition = (name, task) in (("ball", "hold"), ("key", "turn"))
-    if needs_opposition and not thumb_can_oppose(hand):
-        # the model's thumb cannot reach the fingers: a clear refusal, not a result
-        with pytest.raises(GraspError, match="cannot oppose the fingers"):
-            plan(hand, obj, task)
-        return
-    try:
-        p = plan(hand, obj, task)
-    except GraspError as exc:
-        if (name, task) == ("key", "turn"):
-            pytest.xfail(f"the tip pinch of the 2.5 mm key is not found: {exc}")
-        raise
+    p = plan(HAND, obj, task)
     assert p.action and p.fingers and p.explanation.count("\n") >= 5
-    _check_plan_geometry(p, obj, hand)
+    _check_plan_geometry(p, obj, HAND)
+
+
+def test_a_thumb_that_cannot_oppose_is_refused_clearly():
+    hand = table_q1_hand()
+    Q = hand.random_postures(3000, rng=0)
+    T = hand.fingertips(Q)
+    gap = np.linalg.norm(T[:, None, 0] - T[None, ::3, 1], axis=2).min()
+    assert gap > 30.0  # independent: this thumb's fingertip stays far from the index's
+    for name, task in (("ball", "hold"), ("key", "turn")):
+        with pytest.raises(GraspError, match="cannot oppose the fingers") as info:
+            plan(hand, name, task)
+        assert "joint limits" in str(info.value)
 
 
 def test_mug_actions_and_fingers():
@@ -399,17 +390,23 @@ def test_two_hands_exactly_when_D_exceeds_HL():
     assert plan(HAND, "mug", "move").hands == 1
 
 
-def test_thesis_ball_precision_grasp_with_an_opposing_thumb():
+def test_thesis_ball_precision_grasp():
     """Figures 6.2-6.3: rho = 27.5, alpha = 0, beta = 60 deg, thumb, index, ring on the
-    equator, the middle (and small) finger neutral."""
-    hand = opposing_thumb_hand()
+    equator, the middle (and small) finger neutral; the index target of Section 6.2."""
+    hand = HAND
     obj = load_object("ball")
     p = plan(hand, obj, "hold")
     assert p.action == "PH2" and p.fingers == ("thumb", "index", "ring")
+    assert "the thesis's placement (Section 6.2)" in p.explanation
     _check_plan_geometry(p, obj, hand)
     W = np.linalg.inv(p.wrist_pose)
     centre = W[:3, :3] @ (obj.parts["ball"].shape.centroid + obj.initial_position) + W[:3, 3]
-    pts = {c.finger: W[:3, :3] @ c.achieved + W[:3, 3] - centre for c in p.contacts}
+    wrist = {c.finger: W[:3, :3] @ c.achieved + W[:3, 3] for c in p.contacts}
+    # Section 6.2: the index fingertip at [-11.22, 152.341, -77.4] mm for HL = 200 mm (z sign
+    # per SPEC misprint 4), scaled to this hand
+    np.testing.assert_allclose(wrist["index"], np.array([-11.22, 152.341, -77.4]) * hand.hl
+                               / 200.0, atol=0.5)
+    pts = {f: v - centre for f, v in wrist.items()}
     for v in pts.values():
         assert abs(np.linalg.norm(v) - 27.5) < 0.5
         assert abs(v[2]) < 0.5  # on the equator, parallel to the palm
@@ -421,6 +418,38 @@ def test_thesis_ball_precision_grasp_with_an_opposing_thumb():
     for f in ("middle", "small"):
         idx = list(FINGERS[f].joint_indices)
         np.testing.assert_allclose(p.q[idx], hand.neutral_posture[idx])
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+def test_key_lateral_pinch(side):
+    """Figure 5.6, PI1: the bow between the thumb's fingertip and the radial side of the
+    index's middle phalanx."""
+    hand = Hand(side=side)
+    key = load_object("key")
+    p = plan(hand, key, "turn")
+    assert (p.action, p.part, p.hands, p.fingers) == ("PI1", "bow", 1, ("thumb", "index"))
+    _check_plan_geometry(p, key, hand)
+    c = {k.finger: k for k in p.contacts}
+    assert (c["thumb"].segment, c["index"].segment) == ("distal", "middle")
+    h = hand.with_wrist_pose(p.wrist_pose)
+    # independent FK: the thumb touches with its fingertip, the index with its middle phalanx
+    np.testing.assert_allclose(h.fingertip("thumb", p.q, frame="world"), c["thumb"].achieved,
+                               atol=1e-6)
+    P = h.frames(p.q, frame="world")["index"][:, :3, 3]  # base, MCP, PIP, DIP, tip
+    pip, dip = P[-3], P[-2]
+    s = (c["index"].achieved - pip) @ (dip - pip) / np.sum((dip - pip) ** 2)
+    assert 0.0 < s < 1.0
+    np.testing.assert_allclose(pip + s * (dip - pip), c["index"].achieved, atol=1e-6)
+    # on opposite faces of the 2.5 mm bow (faces +-x of the object), thumb on +x
+    assert c["thumb"].achieved[0] == pytest.approx(1.25, abs=0.5)
+    assert c["index"].achieved[0] == pytest.approx(-1.25, abs=0.5)
+    # the thumb on the radial side of the index: the wrist's thumb side (-x right, +x left)
+    W = np.linalg.inv(p.wrist_pose)
+    radial = -1.0 if side == "right" else 1.0
+    dx = (W[:3, :3] @ (c["thumb"].achieved - c["index"].achieved))[0]
+    assert dx * radial > 2.0
+    # the middle phalanx lies along the face (it does not cross the bow)
+    assert abs(pip[0] + 1.25) < 0.5 and abs(dip[0] + 1.25) < 0.5
 
 
 def test_out_of_reach_gives_the_wrist_correction():

@@ -272,9 +272,19 @@ def _whole_hand_ik(hand, obj, hg: HandGrasp) -> HandGrasp:
     if not hasattr(hand, "ik_hand"):
         return replace(hg, notes=hg.notes + ("angles: the planner's damped least squares "
                                              "(no handsym.ik)",))
+    from handsym.model import FINGER_NAMES
+
     T = hg.object_T_wrist
     Ti = np.linalg.inv(T)
-    targets = {c.finger: Ti[:3, :3] @ c.target + Ti[:3, 3] for c in hg.contacts}
+    tips0 = hand.fingertips(hg.q) @ T[:3, :3].T + T[:3, 3]
+    # only fingertip contacts are IK targets; a finger touching with another phalanx (the
+    # lateral pinch's middle phalanx) keeps the synthesis's angles
+    at_tip = {c.finger for c in hg.contacts if c.segment == "distal" and np.linalg.norm(
+        c.achieved - tips0[FINGER_NAMES.index(c.finger)]) < 1e-6}
+    targets = {c.finger: Ti[:3, :3] @ c.target + Ti[:3, 3] for c in hg.contacts
+               if c.finger in at_tip}
+    if not targets:
+        return hg
     try:
         res = hand.ik_hand(targets, q=hg.q, q0=hg.q, objective="discomfort", tol=1e-3)
     except (ValueError, RuntimeError) as exc:
@@ -284,10 +294,8 @@ def _whole_hand_ik(hand, obj, hg: HandGrasp) -> HandGrasp:
                                              "(ik_hand did not reach every target)",))
     q = np.array(res.q, dtype=float)
     tips = hand.fingertips(q) @ T[:3, :3].T + T[:3, 3]
-    from handsym.model import FINGER_NAMES
-
-    contacts = tuple(Contact(c.finger, c.segment, c.target,
-                             tips[FINGER_NAMES.index(c.finger)], c.side) for c in hg.contacts)
+    contacts = tuple(Contact(c.finger, c.segment, c.target, tips[FINGER_NAMES.index(c.finger)],
+                             c.side) if c.finger in at_tip else c for c in hg.contacts)
     cand = HandGrasp(hg.side, T, q, contacts, hg.notes)
     try:
         synthesis.check_grasp(obj, hand, cand)

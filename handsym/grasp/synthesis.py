@@ -12,7 +12,9 @@ Everything here works in the object frame (mm); the planner moves results to the
 * Methods: ``sphere_precision`` (Figures 6.2-6.3: fingertips on the equator at α, β),
   ``wrap`` (Figure 6.1: each finger closes joint by joint until its phalanges touch: the
   circular movement of a power grasp), ``spread`` (fingertips on the surface points nearest
-  a cupped hand), ``pinch`` (thumb and fingers on opposite faces) and ``touch`` (the index).
+  a cupped hand), ``pinch`` (thumb and fingertips on opposite faces), ``lateral_pinch``
+  (Figure 5.6: the part between the thumb's fingertip and the radial side of the index's
+  middle phalanx) and ``touch`` (the index).
 * Contacts are the skeleton's points (the model's fingertip is the end of the distal
   segment; the thesis puts that point itself on the surface). A segment that enters the
   object by more than ``PENETRATION_TOL`` or an angle outside its limits is an error
@@ -202,9 +204,11 @@ def _opposition_hint(hand, fingers) -> str:
     gap = thumb_index_gap(hand)
     if gap < 15.0:
         return ""
+    # e.g. a user-built model with the thumb CMC ab/ad range of Table 4.1 as printed, 0..60°:
+    # the shipped model reads it as -60..0° so that the thumb opposes (docs/model.md)
     return (f"; with this hand's joint limits the thumb's fingertip never comes nearer than "
-            f"{gap:.0f} mm to the index's (it cannot oppose the fingers: see the thumb CMC "
-            "ab/ad note in docs/grasping.md)")
+            f"{gap:.0f} mm to the index's: the thumb cannot oppose the fingers (check the "
+            "thumb's ranges, e.g. thumb_cmc_abd; see 'Thumb CMC ab/ad sign' in docs/model.md)")
 
 
 def _q_with(hand, q, finger, qf) -> np.ndarray:
@@ -232,8 +236,12 @@ def _tip_contacts(hand, q, T, targets, side) -> list[Contact]:
             for f in targets]
 
 
-def _solve_tips(hand, T, targets_obj) -> tuple[np.ndarray, dict]:
-    """IK of each finger to its target (object frame); returns q and the distances left."""
+def _solve_tips(hand, T, targets_obj, obj=None) -> tuple[np.ndarray, dict]:
+    """IK of each finger to its target (object frame); returns q and the distances left.
+
+    With ``obj``, a finger whose solution enters the object tries the other solutions of its
+    redundant chain (its last joint held at angles across its range, nearest first) and keeps
+    the first that stays out; the checks after this decide."""
     q = hand.neutral_posture.copy()
     Tinv = np.linalg.inv(T)
     left = {}
@@ -244,10 +252,31 @@ def _solve_tips(hand, T, targets_obj) -> tuple[np.ndarray, dict]:
             left[f] = float(np.linalg.norm(pw - base) - finger_reach(hand, f))
             continue
         sol = solve_finger(hand, f, pw, tol=1e-2)
+        if obj is not None and sol.distance <= 1e-2 and _enters(hand, obj, q, T, f, sol.q):
+            sol = _clear_solution(hand, obj, q, T, f, pw, sol)
         q = _q_with(hand, q, f, sol.q)
         if sol.distance > 1e-2:
             left[f] = sol.distance
     return q, left
+
+
+def _enters(hand, obj, q, T, finger, qf) -> bool:
+    return any(p[0] == finger for p in penetrations(obj, hand, _q_with(hand, q, finger, qf), T))
+
+
+def _clear_solution(hand, obj, q, T, finger, target, sol):
+    """Another IK solution for ``finger`` that reaches ``target`` (wrist frame) without
+    entering the object: its last joint held at angles across its range, of those that
+    arrive and stay out the one nearest the neutral posture; else ``sol`` unchanged."""
+    idx = list(hand.finger_joints(finger))
+    lo, hi = hand.joint_limits[idx[-1]]
+    best, best_d = sol, np.inf
+    for v in np.linspace(lo, hi, 13):
+        alt = solve_finger(hand, finger, target, tol=1e-2, fixed={len(idx) - 1: float(v)})
+        d = float(np.linalg.norm(alt.q - hand.neutral_posture[idx]))
+        if alt.distance <= 1e-2 and d < best_d and not _enters(hand, obj, q, T, finger, alt.q):
+            best, best_d = alt, d
+    return best
 
 
 # --------------------------------------------------------------------------------------------
@@ -326,7 +355,7 @@ def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             break
         T = pose(R, part.shape.centroid - R @ c)
         targets = {f: R @ p + T[:3, 3] for f, p in targets_for(c, a).items()}
-        q, left = _solve_tips(hand, T, targets)
+        q, left = _solve_tips(hand, T, targets, obj)
         if left:
             last = "fingers cannot reach the equator: " + ", ".join(
                 f"{f} {d:.1f} mm short" for f, d in left.items())
@@ -595,7 +624,7 @@ def _anchored(hand, obj, R, targets, fingers, preferred, side, what,
     last = "no wrist placement where every finger may reach"
     for a in anchors[:tries]:
         T = pose(R, centre - R @ a)
-        q, left = _solve_tips(hand, T, targets)
+        q, left = _solve_tips(hand, T, targets, obj)
         if left:
             last = "out of reach: " + ", ".join(f"{f} {v:.1f} mm" for f, v in left.items())
             continue
@@ -613,7 +642,8 @@ def _anchored(hand, obj, R, targets, fingers, preferred, side, what,
 
 
 def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
-    """The thumb on the face at ``X(u, v)``, the fingers on the opposite face (Figure 5.6)."""
+    """A tip pinch: the thumb's fingertip on the face at ``X(u, v)``, the fingers' on the
+    opposite face (the key's lateral pinch of Figure 5.6 is :func:`lateral_pinch`)."""
     N = part.shape.normal(*spec.at)
     P0 = part.shape.point(*spec.at)
     c = part.shape.centroid
@@ -645,6 +675,107 @@ def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     raise last
 
 
+def _segment_point(hand, q, finger, segment, s) -> np.ndarray:
+    """The point at fraction ``s`` along a segment of ``finger``'s skeleton (wrist frame, mm)."""
+    P = chains(hand, q, np.eye(4))[finger]
+    k = segment_names(finger).index(segment)
+    return P[k] + s * (P[k + 1] - P[k])
+
+
+def _lateral_postures(hand, finger) -> np.ndarray:
+    """The finger's angles to try for a lateral pinch, most comfortable first: ab/ad at its
+    neutral angle then turned, MCP and PIP flexed (the DIP at 2/3 PIP, eq. 6.1)."""
+    idx = list(hand.finger_joints(finger))
+    lo, hi = hand.joint_limits[idx, 0], hand.joint_limits[idx, 1]
+    neutral = hand.neutral_posture[idx]
+    rows = []
+    for abd in np.radians([0.0, 10.0, -10.0, 20.0]):
+        for mcp in np.radians([50.0, 35.0, 65.0, 20.0, 80.0]):
+            for pip in np.radians([70.0, 50.0, 90.0, 30.0]):
+                rows.append([neutral[0] + abd, mcp, pip, 2.0 / 3.0 * pip])
+    Q = np.array(rows)
+    Q = Q[np.all((Q >= lo - 1e-12) & (Q <= hi + 1e-12), axis=1)]
+    return Q[np.argsort(np.linalg.norm(Q - neutral, axis=1), kind="stable")]
+
+
+def lateral_pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """The lateral pinch of Figure 5.6 (a key): the part between the thumb's fingertip and the
+    radial side of the finger's middle phalanx.
+
+    The finger is curled (ab/ad near neutral, DIP = 2/3 PIP); the part's opposite face lies
+    in the plane of the finger's skeleton with the point opposite ``X(u, v)`` on the middle
+    phalanx, the fingers (wrist y) along ``fingers_along`` in that plane; the thumb's
+    fingertip goes on ``X(u, v)``, one part thickness toward the thumb. Postures are tried
+    most comfortable first until the thumb reaches and nothing penetrates.
+    """
+    others = [f for f in fingers if f != "thumb"]
+    if "thumb" not in fingers or len(others) != 1 or others[0] == "thumb":
+        raise GraspError("a lateral pinch is between the thumb and one finger; got "
+                         + ", ".join(fingers))
+    f = others[0]
+    if "middle" not in segment_names(f):
+        raise GraspError(f"the {f} has no middle phalanx for a lateral pinch")
+    N = part.shape.normal(*spec.at)
+    P0 = part.shape.point(*spec.at)
+    c = part.shape.centroid
+    P1 = P0 - 2.0 * ((P0 - c) @ N) * N  # the same point on the opposite face
+    width = float(np.linalg.norm(P0 - P1))
+    along = np.asarray(spec.fingers_along, dtype=float)
+    along = along - N * (along @ N)
+    if np.linalg.norm(along) < 1e-9:
+        raise GraspError("fingers_along is parallel to the pinched face's normal; give a "
+                         "direction along the face")
+    along /= np.linalg.norm(along)
+    obj_basis = np.column_stack([N, along, np.cross(N, along)])
+    radial = np.array([1.0 if hand.side == "left" else -1.0, 0.0, 0.0])  # toward the thumb
+    what = (f"lateral pinch of the {part.name} between the thumb's fingertip and the radial "
+            f"side of the {f}'s middle phalanx")
+    last, tried = "no posture where the thumb may reach", 0
+    for qf in _lateral_postures(hand, f):
+        q = _q_with(hand, hand.neutral_posture, f, qf)
+        P = chains(hand, q, np.eye(4))[f]
+        k = segment_names(f).index("middle")
+        n = np.cross(P[k] - P[k - 1], P[k + 1] - P[k])  # normal of the finger's plane
+        if np.linalg.norm(n) < 1e-9:
+            continue
+        n = n / np.linalg.norm(n) * (1.0 if n @ radial > 0 else -1.0)  # toward the thumb
+        y = np.array([0.0, 1.0, 0.0]) - n * n[1]
+        y /= np.linalg.norm(y)
+        R = obj_basis @ np.column_stack([n, y, np.cross(n, y)]).T  # n -> N, y -> along
+        for s in (0.5, 0.35, 0.65, 0.2, 0.8):
+            m = _segment_point(hand, q, f, "middle", s)
+            t = m + width * n  # the thumb's target, wrist frame
+            if not _maybe_reachable(hand, "thumb", t[None])[0]:
+                continue
+            tried += 1
+            if tried > 60:
+                break
+            sol = solve_finger(hand, "thumb", t, tol=1e-2)
+            if sol.distance > 1e-2:
+                last = f"out of reach: thumb {sol.distance:.1f} mm"
+                continue
+            T = pose(R, P1 - R @ m)
+            qq = _q_with(hand, q, "thumb", sol.q)
+            try:
+                for g in FINGER_NAMES:
+                    if g not in fingers:
+                        qq = _free_posture(hand, obj, qq, T, g)
+                thumb_tip = R @ hand.fingertip("thumb", qq) + T[:3, 3]
+                contacts = (Contact("thumb", "distal", P0, thumb_tip, side),
+                            Contact(f, "middle", P1, R @ m + T[:3, 3], side))
+                hg = HandGrasp(side, T, qq, contacts, (
+                    f"{what}: {100 * s:.0f}% along it; {f} angles "
+                    + ", ".join(f"{math.degrees(a):.0f}°" for a in qf)
+                    + f"; the {part.name} is {width:g} mm thick",))
+                check_grasp(obj, hand, hg)
+                return hg
+            except GraspError as exc:
+                last = str(exc)
+        if tried > 60:
+            break
+    raise GraspError(f"no posture gives the {what} ({last})" + _opposition_hint(hand, fingers))
+
+
 def touch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """The index fingertip on ``X(u, v)`` (Section 5.7: touch uses the index)."""
     N = part.shape.normal(*spec.at)
@@ -656,4 +787,4 @@ def touch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
 
 
 METHODS = {"sphere_precision": sphere_precision, "wrap": wrap, "spread": spread,
-           "pinch": pinch, "touch": touch}
+           "pinch": pinch, "lateral_pinch": lateral_pinch, "touch": touch}
