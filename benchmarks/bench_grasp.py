@@ -3,8 +3,8 @@
 Per case: the median of R runs of ``plan(hand, obj, task)`` (the placement searches, the
 batched least-squares solves, the whole-hand IK and the checks), beside a baseline measured in
 the same run: one ``hand.ik_hand`` call (IPOPT, least discomfort) for the plan's own fingertip
-targets, i.e. what the final IK step alone costs. Cases that end in a GraspError (the thumb
-cannot oppose, see docs/grasping.md) are timed to the refusal.
+targets, i.e. what the final IK step alone costs. A case that ends in a GraspError (none does
+with the shipped model) is timed to the refusal.
 
 Run: ``python benchmarks/bench_grasp.py [R]`` (default 5 runs per case).
 """
@@ -46,7 +46,7 @@ def run(runs: int = 5) -> str:
                 p = plan(hand, obj, task)
                 result = f"{p.action} on the {p.part}"
             except GraspError:
-                p, result = None, "refused (thumb)"
+                p, result = None, "refused (GraspError)"
 
             def once(obj=obj, task=task):
                 try:
