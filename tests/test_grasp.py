@@ -369,6 +369,43 @@ def test_a_thumb_that_cannot_oppose_is_refused_clearly():
         assert "joint limits" in str(info.value)
 
 
+BLOCK = """
+name = "block"
+description = "a 10 mm thick block, pinched tip to tip"
+density = 0.6
+tasks = ["lift"]
+[[part]]
+name = "block"
+shape = "box"
+extent = [10.0, 30.0, 30.0]
+rho = 15.0
+[decision]
+default = "lift"
+[decision.encoding]
+task = { lift = 1 }
+[grasp.lift]
+part = "block"
+action = "PI"
+method = "pinch"
+at = [0.0, 1.5707963]
+fingers_along = [0.0, 1.0, 0.0]
+"""
+
+
+def test_tip_pinch_of_a_users_block():
+    block = parse_object(BLOCK, "block.toml")
+    p = plan(HAND, block, "lift")
+    assert (p.action, p.fingers) == ("PI1", ("thumb", "index"))
+    _check_plan_geometry(p, block, HAND)
+    c = {k.finger: k for k in p.contacts}
+    h = HAND.with_wrist_pose(p.wrist_pose)
+    for f in ("thumb", "index"):  # fingertips, by independent FK
+        assert c[f].segment == "distal"
+        np.testing.assert_allclose(h.fingertip(f, p.q, frame="world"), c[f].achieved, atol=1e-6)
+    assert c["thumb"].achieved[0] == pytest.approx(5.0, abs=0.5)  # the +x face
+    assert c["index"].achieved[0] == pytest.approx(-5.0, abs=0.5)  # the opposite face
+
+
 def test_mug_actions_and_fingers():
     mug = load_object("mug")
     p = plan(HAND, mug, "drink", temperature="hot")

@@ -305,6 +305,19 @@ def _maybe_reachable(hand, finger, P) -> np.ndarray:
     return np.isin(_voxel_keys(P), _reach_voxels(hand, finger))
 
 
+def _reach_depth(hand, finger, P) -> np.ndarray:
+    """How many sampled fingertips of ``finger`` share each point's 5 mm voxel: large well
+    inside the workspace, small near its boundary (where the IK tends to stop short)."""
+    key = (hand.hl, hand.hb, hand.preset, hand.side, hand.joint_limits.tobytes(), finger,
+           "depth")
+    if key not in _MASKS:
+        _MASKS[key] = np.unique(_voxel_keys(workspace_cloud(hand, finger)), return_counts=True)
+    keys, counts = _MASKS[key]
+    k = _voxel_keys(P)
+    i = np.clip(np.searchsorted(keys, k), 0, len(keys) - 1)
+    return np.where(keys[i] == k, counts[i], 0)
+
+
 def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """Figures 6.2-6.3: thumb and fingers on the sphere's equator, parallel to the palm.
 
@@ -609,10 +622,11 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
 
 
 def _anchored(hand, obj, R, targets, fingers, preferred, side, what,
-              tries: int = 40) -> HandGrasp:
+              tries: int = 40, deep: bool = False) -> HandGrasp:
     """Fixed targets (object frame): place the wrist so that the targets' mean sits at a point
     of the wrist frame, trying the points nearest ``preferred`` (mm, wrist frame) where every
-    finger may reach its target, until the IK reaches all and nothing penetrates."""
+    finger may reach its target (with ``deep``: the points deepest inside every finger's
+    workspace first), until the IK reaches all and nothing penetrates."""
     centre = np.mean([targets[f] for f in fingers], axis=0)
     rel = {f: R.T @ (targets[f] - centre) for f in fingers}
     grid = np.stack(np.meshgrid(np.arange(-110.0, 71.0, 5.0), np.arange(-40.0, 201.0, 5.0),
@@ -621,6 +635,10 @@ def _anchored(hand, obj, R, targets, fingers, preferred, side, what,
     for f in fingers:
         ok &= _maybe_reachable(hand, f, grid + rel[f])
     anchors = sorted(grid[ok], key=lambda g: float(np.linalg.norm(g - preferred)))
+    if deep:
+        depth = np.min([_reach_depth(hand, f, np.array(anchors) + rel[f]) for f in fingers],
+                       axis=0)
+        anchors = [anchors[i] for i in np.argsort(-depth, kind="stable")]
     last = "no wrist placement where every finger may reach"
     for a in anchors[:tries]:
         T = pose(R, centre - R @ a)
@@ -669,7 +687,7 @@ def pinch(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             targets[f] = part.shape.closest_point(p)
         try:
             return _anchored(hand, obj, R, targets, fingers, np.array([-35.0, 100.0, -45.0]),
-                             side, what, tries=40 if (a, b) == (0.0, 0.0) else 10)
+                             side, what, tries=40 if (a, b) == (0.0, 0.0) else 10, deep=True)
         except GraspError as exc:
             last = exc
     raise last
