@@ -68,6 +68,21 @@ _IPOPT_OPTIONS = {
     # A zero-residual target must be met to ~1e-9 mm; this keeps IPOPT from stopping early.
     "ipopt.acceptable_iter": 0,
 }
+#: IPOPT warm-started at a posture already on the target (the default start refined by Newton):
+#: the start is kept (bound pushes of 1e-14), the bound multipliers start at ~1e-14 and no
+#: least-squares multiplier estimate is made (it costs a factorisation), so the KKT test at
+#: iteration 0 (tol 1e-10) passes when the start is a zero-residual point, and IPOPT returns it.
+#: Otherwise IPOPT iterates from there with a small barrier parameter.
+_IPOPT_WARM_OPTIONS = {
+    **_IPOPT_OPTIONS,
+    "ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-12,
+    "ipopt.warm_start_bound_push": 1e-14, "ipopt.warm_start_bound_frac": 1e-14,
+    "ipopt.warm_start_slack_bound_push": 1e-14, "ipopt.warm_start_slack_bound_frac": 1e-14,
+    "ipopt.warm_start_mult_bound_push": 1e-14, "ipopt.constr_mult_init_max": 0.0,
+}
+#: The default IPOPT start is refined by the Newton iteration to this residual (mm): a start this
+#: close meets IPOPT's KKT test (tol 1e-10 on the gradient ~ 2 J^T e) at iteration 0.
+_NEWTON_START_MM = 1e-12
 #: IPOPT results closer than this (mm) but not on the target get a projected Newton polish,
 #: which drives the residual below 1e-2 * _POLISH_TOL.
 _POLISH_BELOW_MM = 1e-2
@@ -226,9 +241,10 @@ def _n_params(finger: str) -> int:
 
 
 @cache
-def _ipopt_solver(finger: str, objective: str, coupled: bool) -> ca.Function:
+def _ipopt_solver(finger: str, objective: str, coupled: bool, warm: bool = False) -> ca.Function:
     """IPOPT for one finger; parameters: target (3), model parameters, then for discomfort the
-    neutral posture (n), the joint ranges (n) and the weights (n)."""
+    neutral posture (n), the joint ranges (n) and the weights (n). ``warm``: the options for a
+    start already on the target (``_IPOPT_WARM_OPTIONS``)."""
     red = reduction(finger, coupled)
     n, m = red.E.shape
     tip = _functions.function(f"{finger}_fingertip")
@@ -245,8 +261,8 @@ def _ipopt_solver(finger: str, objective: str, coupled: bool) -> ca.Function:
         neutral, span, w = (P[3 + npar + k * n: 3 + npar + (k + 1) * n] for k in range(3))
         dev = (q - neutral) / span
         nlp = {"x": z, "p": P, "f": ca.dot(w * dev, dev), "g": tip(q, P[3:3 + npar]) - P[:3]}
-    return ca.nlpsol(f"{finger}_ik_{objective}{'_coupled' if coupled else ''}", "ipopt", nlp,
-                     dict(_IPOPT_OPTIONS))
+    name = f"{finger}_ik_{objective}{'_coupled' if coupled else ''}{'_warm' if warm else ''}"
+    return ca.nlpsol(name, "ipopt", nlp, dict(_IPOPT_WARM_OPTIONS if warm else _IPOPT_OPTIONS))
 
 
 def _solve3(A, b):
@@ -577,17 +593,45 @@ def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
               "max_iterations" if rs == "Maximum_Iterations_Exceeded" else
               "infeasible" if rs in _IPOPT_INFEASIBLE else "solver_failed")
     z = np.clip(z, lo, hi)
-    iterations = int(stats["iter_count"])
-    # An interior-point iterate stays a hair inside its bounds: a target whose posture has
-    # joints exactly at their limits (a fully extended finger) ends up ~1e-6 mm short after the
-    # clip. A few projected Newton steps from there land on it exactly.
-    d = _distance(hand, finger, red, z[None], t)[0]
+    z, its, _ = _polish(hand, finger, red, coupled, t, z, lo, hi)
+    return z, int(stats["iter_count"]) + its, status
+
+
+def _polish(hand, finger, red, coupled, t, z, lo, hi, d=None):
+    """An interior-point iterate stays a hair inside its bounds: a target whose posture has
+    joints exactly at their limits (a fully extended finger) ends up ~1e-6 mm short after the
+    clip. A few projected Newton steps from there land on it exactly.
+
+    Returns z, the Newton iterations used and the distance (mm) of z, or None when it was
+    polished (the caller recomputes the fingertip)."""
+    if d is None:
+        d = _distance(hand, finger, red, z[None], t)[0]
     if _POLISH_BELOW_MM > d > 1e-2 * _POLISH_TOL:
         Zp, its, _, dp, _ = _run_newton(hand, finger, red, coupled, t[None], z[None], lo, hi,
                                         _POLISH_TOL)
         if dp[0] < d:
-            z, iterations = Zp[0], iterations + int(its[0])
-    return z, iterations, status
+            return Zp[0], int(its[0]), None
+    return z, 0, d
+
+
+def _certify(hand, finger, red, coupled, t, z, tip, lo, hi):
+    """IPOPT on the distance objective warm-started at z, whose fingertip ``tip`` (model
+    frame) is already on the target t: IPOPT checks the KKT conditions there (usually passing at
+    iteration 0) or iterates on. Returns z, IPOPT's iterations, the fingertip at z (None if it
+    moved) and the status, or None if IPOPT did not converge."""
+    S = _ipopt_solver(finger, "distance", coupled, True)
+    inf3 = (np.inf,) * 3
+    sol = S(x0=np.r_[z, tip - t], p=np.r_[t, hand.parameters(finger)],
+            lbx=np.r_[lo, (-np.inf,) * 3], ubx=np.r_[hi, inf3], lbg=0, ubg=0)
+    stats = S.stats()
+    if stats["return_status"] not in _IPOPT_CONVERGED:
+        return None
+    zi = np.clip(np.array(sol["x"]).ravel()[:len(lo)], lo, hi)
+    its = int(stats["iter_count"])
+    if np.array_equal(zi, z):
+        return z, its, tip, "converged"
+    zi, itp, _ = _polish(hand, finger, red, coupled, t, zi, lo, hi)
+    return zi, its + itp, None, "converged"
 
 
 def _model_tips(hand, finger, red, Z):
@@ -755,6 +799,19 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     if method == "newton":
         Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol,
                                              closed_form=closed_form_in_newton)
+    warm = np.zeros(len(T), bool)
+    if method == "ipopt" and objective == "distance" and q0 is None:
+        # The default start refined by the (vectorised) Newton iteration: where it lands on
+        # the target, IPOPT starts there and only has to verify the KKT conditions; elsewhere
+        # (joint-limited or unreachable targets) IPOPT solves from the unrefined start.
+        sel = np.flatnonzero(~out_of_reach)
+        if len(sel):
+            Zn, its_n, _, dist_n, tips_n = _run_newton(hand, finger, red, coupled, T[sel],
+                                                       Z0[sel], lo, hi, 100 * _NEWTON_START_MM)
+            warm[sel] = dist_n <= _NEWTON_START_MM * 10
+            Zw, its_w, tips_w = (np.zeros_like(Z0), np.zeros(len(T), int),
+                                 np.zeros((len(T), 3)))
+            Zw[sel], its_w[sel], tips_w[sel] = Zn, its_n, tips_n
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = red.q(Zs[k])
@@ -781,6 +838,14 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
                                  iterations=it, solver_status=status, tip_model=tip, **common)
         else:
+            cert = (_certify(hand, finger, red, coupled, T[k], Zw[k], tips_w[k], lo, hi)
+                    if warm[k] else None)
+            if cert is not None:
+                z, it, tip, status = cert
+                results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
+                                     iterations=it + int(its_w[k]), solver_status=status,
+                                     tip_model=tip, **common)
+                continue
             results[k] = _solve_ipopt_one(hand, finger, red, objective, coupled, T[k],
                                           targets[k], Z0[k], lo, hi, w, frame, tol,
                                           out_of_reach[k], common)

@@ -79,11 +79,16 @@ def test_nan_target_is_an_error(hand):
 
 
 def test_single_result_fields(hand):
-    q = hand.neutral_posture
+    # Away from the default start (neutral), so that the solve has to iterate.
+    q = hand.neutral_posture.copy()
+    q[list(hand.finger_joints("index"))[1:]] += 0.3
     t = hand.fingertip("index", q)
     r = hand.ik("index", t)
     assert isinstance(r, IKResult)
     assert r.q.shape == (4,) and r.iterations > 0
+    # At the start itself there is nothing to iterate: IPOPT only verifies it.
+    r0 = hand.ik("index", hand.fingertip("index", hand.neutral_posture))
+    assert r0.success and r0.iterations == 0
     assert r.success and r.distance <= 1e-6 and np.allclose(r.fingertip, t, atol=1e-6)
 
 
