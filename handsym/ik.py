@@ -620,9 +620,12 @@ def _certify(hand, finger, red, coupled, t, z, tip, lo, hi):
     iteration 0) or iterates on. Returns z, IPOPT's iterations, the fingertip at z (None if it
     moved) and the status, or None if IPOPT did not converge."""
     S = _ipopt_solver(finger, "distance", coupled, True)
-    inf3 = (np.inf,) * 3
-    sol = S(x0=np.r_[z, tip - t], p=np.r_[t, hand.parameters(finger)],
-            lbx=np.r_[lo, (-np.inf,) * 3], ubx=np.r_[hi, inf3], lbg=0, ubg=0)
+    m = len(lo)
+    x0, bounds = np.empty(m + 3), np.full((2, m + 3), np.inf)
+    x0[:m], x0[m:] = z, tip - t
+    bounds[0, :m], bounds[1, :m], bounds[0, m:] = lo, hi, -np.inf
+    sol = S(x0=x0, p=np.concatenate((t, hand.parameters(finger))), lbx=bounds[0],
+            ubx=bounds[1], lbg=0, ubg=0)
     stats = S.stats()
     if stats["return_status"] not in _IPOPT_CONVERGED:
         return None
@@ -658,12 +661,16 @@ def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol, closed_form=Fals
     p = hand.parameters(finger)
     stop, far = tol / 100.0, NEWTON_FAR_FRACTION * length
     m = Z0.shape[1]
-    fixed = np.r_[p, lo, hi, stop, far, float(closed_form)]
-    X = np.empty((k, m + 4 + len(fixed)))
+    npar = len(p)
+    X = np.empty((k, m + 4 + npar + 2 * m + 3))
     X[:, :m] = Z0
     X[:, m] = 0.0
     X[:, m + 1:m + 4] = T
-    X[:, m + 4:] = fixed
+    j = m + 4
+    X[:, j:j + npar] = p
+    X[:, j + npar:j + npar + m] = lo
+    X[:, j + npar + m:j + npar + 2 * m] = hi
+    X[:, -3:] = stop, far, float(closed_form)
     Z = np.array(Z0, dtype=float)
     its = np.zeros(k)
     last = np.zeros(k)
@@ -769,8 +776,10 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     closed_form_in_newton = False
     if q0 is None:
         Z0 = np.tile(su.z_neutral, (len(T), 1))
-        if method == "newton" and not coupled and not hold:
-            closed_form_in_newton = finger in CLOSED_FORM_FINGERS  # done inside the function
+        if not coupled and not hold:
+            # The closed-form ab/ad start is computed inside the Newton function (IPOPT's
+            # fallback start gets it below, where it is needed).
+            closed_form_in_newton = finger in CLOSED_FORM_FINGERS
         elif not hold:
             Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
     else:
@@ -800,18 +809,22 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
         Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol,
                                              closed_form=closed_form_in_newton)
     warm = np.zeros(len(T), bool)
-    if method == "ipopt" and objective == "distance" and q0 is None:
-        # The default start refined by the (vectorised) Newton iteration: where it lands on
-        # the target, IPOPT starts there and only has to verify the KKT conditions; elsewhere
+    if method == "ipopt" and q0 is None:
+        # The default start refined by the (vectorised) Newton iteration. Where it lands on the
+        # target, the distance objective's IPOPT starts there and only has to verify the KKT
+        # conditions, and the discomfort objective's starts from a feasible point; elsewhere
         # (joint-limited or unreachable targets) IPOPT solves from the unrefined start.
         sel = np.flatnonzero(~out_of_reach)
         if len(sel):
             Zn, its_n, _, dist_n, tips_n = _run_newton(hand, finger, red, coupled, T[sel],
-                                                       Z0[sel], lo, hi, 100 * _NEWTON_START_MM)
+                                                       Z0[sel], lo, hi, 100 * _NEWTON_START_MM,
+                                                       closed_form=closed_form_in_newton)
             warm[sel] = dist_n <= _NEWTON_START_MM * 10
             Zw, its_w, tips_w = (np.zeros_like(Z0), np.zeros(len(T), int),
                                  np.zeros((len(T), 3)))
             Zw[sel], its_w[sel], tips_w[sel] = Zn, its_n, tips_n
+        if closed_form_in_newton and not warm.all():
+            Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, False)
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = red.q(Zs[k])
@@ -839,16 +852,17 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
                                  iterations=it, solver_status=status, tip_model=tip, **common)
         else:
             cert = (_certify(hand, finger, red, coupled, T[k], Zw[k], tips_w[k], lo, hi)
-                    if warm[k] else None)
+                    if warm[k] and objective == "distance" else None)
             if cert is not None:
                 z, it, tip, status = cert
                 results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
                                      iterations=it + int(its_w[k]), solver_status=status,
                                      tip_model=tip, **common)
                 continue
+            z0 = Zw[k] if warm[k] else Z0[k]
             results[k] = _solve_ipopt_one(hand, finger, red, objective, coupled, T[k],
-                                          targets[k], Z0[k], lo, hi, w, frame, tol,
-                                          out_of_reach[k], common)
+                                          targets[k], z0, lo, hi, w, frame, tol,
+                                          out_of_reach[k], common, its_w[k] if warm[k] else 0)
     return results[0] if single else IKBatchResult(tuple(results))
 
 
@@ -870,14 +884,16 @@ def _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol, out_of_reach):
 
 
 def _solve_ipopt_one(hand, finger, red, objective, coupled, t, target_given, z0, lo, hi, w,
-                     frame, tol, out_of_reach, common):
+                     frame, tol, out_of_reach, common, start_iterations=0):
+    """IPOPT on one target from z0; ``start_iterations``: the Newton iterations that refined
+    z0 (counted in the result)."""
     fin = dict(hand=hand, finger=finger, red=red, target_model=t, target_given=target_given,
                frame=frame, tol=tol, **common)
     if objective == "distance":
         z, d, it, status = _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol,
                                     out_of_reach)
-        return _finish(z=z, iterations=it, solver_status=status, **fin)
-    it = 0
+        return _finish(z=z, iterations=it + start_iterations, solver_status=status, **fin)
+    it = start_iterations
     if not out_of_reach:
         z, it, status = _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, w)
         if _distance(hand, finger, red, z[None], t)[0] <= tol:
