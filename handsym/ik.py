@@ -80,6 +80,12 @@ _IPOPT_WARM_OPTIONS = {
     "ipopt.warm_start_slack_bound_push": 1e-14, "ipopt.warm_start_slack_bound_frac": 1e-14,
     "ipopt.warm_start_mult_bound_push": 1e-14, "ipopt.constr_mult_init_max": 0.0,
 }
+#: The discomfort objective from a start already on the target (the Newton-refined default
+#: start): a monotone barrier from a small mu, the start kept nearly as given.
+_IPOPT_FEASIBLE_START_OPTIONS = {
+    **_IPOPT_OPTIONS,
+    "ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4,
+}
 #: The default IPOPT start is refined by the Newton iteration to this residual (mm): a start this
 #: close meets IPOPT's KKT test (tol 1e-10 on the gradient ~ 2 J^T e) at iteration 0.
 _NEWTON_START_MM = 1e-12
@@ -244,7 +250,8 @@ def _n_params(finger: str) -> int:
 def _ipopt_solver(finger: str, objective: str, coupled: bool, warm: bool = False) -> ca.Function:
     """IPOPT for one finger; parameters: target (3), model parameters, then for discomfort the
     neutral posture (n), the joint ranges (n) and the weights (n). ``warm``: the options for a
-    start already on the target (``_IPOPT_WARM_OPTIONS``)."""
+    start already on the target (``_IPOPT_WARM_OPTIONS`` for the distance,
+    ``_IPOPT_FEASIBLE_START_OPTIONS`` for the discomfort)."""
     red = reduction(finger, coupled)
     n, m = red.E.shape
     tip = _functions.function(f"{finger}_fingertip")
@@ -262,7 +269,9 @@ def _ipopt_solver(finger: str, objective: str, coupled: bool, warm: bool = False
         dev = (q - neutral) / span
         nlp = {"x": z, "p": P, "f": ca.dot(w * dev, dev), "g": tip(q, P[3:3 + npar]) - P[:3]}
     name = f"{finger}_ik_{objective}{'_coupled' if coupled else ''}{'_warm' if warm else ''}"
-    return ca.nlpsol(name, "ipopt", nlp, dict(_IPOPT_WARM_OPTIONS if warm else _IPOPT_OPTIONS))
+    options = (_IPOPT_OPTIONS if not warm else
+               _IPOPT_WARM_OPTIONS if objective == "distance" else _IPOPT_FEASIBLE_START_OPTIONS)
+    return ca.nlpsol(name, "ipopt", nlp, dict(options))
 
 
 def _solve3(A, b):
@@ -572,8 +581,8 @@ def _finish(hand, finger, red, z, target_model, target_given, frame, tol, method
                     float(tol), message)
 
 
-def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
-    S = _ipopt_solver(finger, objective, coupled)
+def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights, warm=False):
+    S = _ipopt_solver(finger, objective, coupled, warm)
     p = hand.parameters(finger)
     if objective == "distance":
         r0 = _model_tips(hand, finger, red, z0[None])[0] - t  # the lifted residual at z0
@@ -776,9 +785,9 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     closed_form_in_newton = False
     if q0 is None:
         Z0 = np.tile(su.z_neutral, (len(T), 1))
-        if not coupled and not hold:
+        if not hold and (not coupled or method == "ipopt"):
             # The closed-form ab/ad start is computed inside the Newton function (IPOPT's
-            # fallback start gets it below, where it is needed).
+            # fallback start, with the coupled closed form, is made below where needed).
             closed_form_in_newton = finger in CLOSED_FORM_FINGERS
         elif not hold:
             Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
@@ -824,7 +833,7 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
                                  np.zeros((len(T), 3)))
             Zw[sel], its_w[sel], tips_w[sel] = Zn, its_n, tips_n
         if closed_form_in_newton and not warm.all():
-            Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, False)
+            Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = red.q(Zs[k])
@@ -862,7 +871,8 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             z0 = Zw[k] if warm[k] else Z0[k]
             results[k] = _solve_ipopt_one(hand, finger, red, objective, coupled, T[k],
                                           targets[k], z0, lo, hi, w, frame, tol,
-                                          out_of_reach[k], common, its_w[k] if warm[k] else 0)
+                                          out_of_reach[k], common,
+                                          int(its_w[k]) if warm[k] else None)
     return results[0] if single else IKBatchResult(tuple(results))
 
 
@@ -884,9 +894,10 @@ def _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol, out_of_reach):
 
 
 def _solve_ipopt_one(hand, finger, red, objective, coupled, t, target_given, z0, lo, hi, w,
-                     frame, tol, out_of_reach, common, start_iterations=0):
-    """IPOPT on one target from z0; ``start_iterations``: the Newton iterations that refined
-    z0 (counted in the result)."""
+                     frame, tol, out_of_reach, common, refined=None):
+    """IPOPT on one target from z0. ``refined``: None, or the Newton iterations (counted in the
+    result) that refined z0 onto the target (then the discomfort objective starts feasible)."""
+    start_iterations = refined or 0
     fin = dict(hand=hand, finger=finger, red=red, target_model=t, target_given=target_given,
                frame=frame, tol=tol, **common)
     if objective == "distance":
@@ -895,7 +906,9 @@ def _solve_ipopt_one(hand, finger, red, objective, coupled, t, target_given, z0,
         return _finish(z=z, iterations=it + start_iterations, solver_status=status, **fin)
     it = start_iterations
     if not out_of_reach:
-        z, it, status = _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, w)
+        z, it1, status = _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, w,
+                                    warm=refined is not None)
+        it += it1
         if _distance(hand, finger, red, z[None], t)[0] <= tol:
             return _finish(z=z, iterations=it, solver_status=status, **fin)
     # Not on the target: find the closest reachable point first.
