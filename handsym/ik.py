@@ -15,6 +15,13 @@ Two solvers, both on the generated fingertip and Jacobian functions:
     the deviation from the neutral posture (Table 3.3) normalised by each joint's range. When the
     target is out of reach it falls back to the closest reachable point and says so
     (``status="unreachable"``).
+  - The default start (no ``q0``) is refined by the Newton iteration below (one vectorised
+    call for a batch). Where that lands on the target (to 1e-12 mm), the distance objective's
+    IPOPT is warm-started there with bound pushes and bound multipliers of 1e-14: IPOPT's KKT
+    test then usually passes at iteration 0 and IPOPT returns the point it verified, and the
+    discomfort objective starts from that feasible point. Where Newton misses (joint-limited
+    or unreachable targets; targets provably out of reach skip it), IPOPT solves from the
+    unrefined start exactly as without the refinement. A given ``q0`` is IPOPT's start as is.
 
 * ``method="newton"``: Newton-Raphson on the fingertip residual (Section 3.6), started with
   steepest-descent steps while the fingertip is far from the target, Levenberg-Marquardt damped

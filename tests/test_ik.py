@@ -67,6 +67,31 @@ def test_unreachable_never_succeeds(hand, finger, method):
         assert np.isclose(np.linalg.norm(hand.fingertip(finger, q) - t), r.distance)
 
 
+@pytest.mark.parametrize("finger", ["ring", "thumb"])
+def test_ipopt_default_start_unreachable_unchanged(hand, finger):
+    """Targets the Newton refinement of the default start cannot reach are solved by IPOPT from
+    the unrefined start: the same closest posture as IPOPT from that start given as q0."""
+    origin = hand.base_transform(finger)[:3, 3]
+    back = hand.base_transform(finger)[:3, :3] @ np.array([0.0, -1.0, 0.0])
+    for t in (origin + 40.0 * back, origin + [0.0, 0.0, 60.0]):
+        r = hand.ik(finger, t)
+        r_q0 = hand.ik(finger, t, q0=hand.neutral_posture)
+        assert not r.success and r.status == "unreachable"
+        assert np.array_equal(r.q, r_q0.q) and r.distance == r_q0.distance
+
+
+def test_ipopt_refined_start_reaches_and_verifies(hand):
+    """Reachable targets: the refined default start lands on the target and IPOPT verifies it
+    (few iterations in all: Newton's plus IPOPT's)."""
+    rng = np.random.default_rng(11)
+    for finger in FINGER_NAMES:
+        T = hand.fingertip(finger, hand.random_postures(10, rng))
+        b = hand.ik(finger, T)
+        assert b.all_success
+        assert np.all(b.iterations <= 30)
+        assert np.all(b.distance <= 1e-9)
+
+
 def test_nan_target_is_an_error(hand):
     with pytest.raises(ValueError, match="target must be finite"):
         hand.ik("index", [np.nan, 100.0, 0.0])
