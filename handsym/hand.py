@@ -8,7 +8,9 @@ generated function (CasADi maps it over the columns), never in a Python loop.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 
@@ -25,9 +27,24 @@ from handsym.model import (
 
 FRAMES = ("wrist", "world")
 
+# A finger's joints are consecutive in q: a slice is a view, where a list of indices copies.
+_FINGER_SLICES = {f: slice(c.joint_indices[0], c.joint_indices[-1] + 1)
+                  for f, c in FINGERS.items()}
+assert all(tuple(range(N_JOINTS))[_FINGER_SLICES[f]] == c.joint_indices for f, c in FINGERS.items())
+
 # Mirror in the wrist frame's x = 0 plane: the left hand is the right one reflected.
 _MIRROR3 = np.diag([-1.0, 1.0, 1.0])
 _MIRROR4 = np.diag([-1.0, 1.0, 1.0, 1.0])
+
+
+_F64 = np.dtype(np.float64)
+
+
+@cache
+def _zeros(n: int) -> np.ndarray:
+    z = np.zeros(n)
+    z.setflags(write=False)
+    return z
 
 
 def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool]:
@@ -36,7 +53,7 @@ def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool
     Raises ``ValueError`` stating the expected shape, or naming non-finite entries.
     """
     try:
-        a = np.asarray(q, dtype=float)
+        a = q if type(q) is np.ndarray and q.dtype == _F64 else np.asarray(q, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be an array of joint angles in radians of shape ({n},) "
                          f"or (N, {n}); got {q!r}") from exc
@@ -44,10 +61,13 @@ def as_postures(q, n: int = N_JOINTS, name: str = "q") -> tuple[np.ndarray, bool
     if a.ndim not in (1, 2) or a.shape[-1] != n or a.size == 0:
         raise ValueError(f"{name} must have shape ({n},) or (N, {n}) (joint angles in radians), "
                          f"got shape {a.shape}")
+    # One posture: x * 0 is 0 for finite x and NaN otherwise, so one dot product checks every
+    # angle, a few times cheaper than np.isfinite (microsecond FK calls, issue #7). Not for
+    # batches: a matrix-vector product wakes BLAS threads, which then spin on the other core.
+    finite = math.isfinite(a.dot(_zeros(n))) if single else np.isfinite(a).all()
     a = a.reshape(-1, n)
-    bad = ~np.isfinite(a)
-    if bad.any():
-        rows, cols = np.nonzero(bad)
+    if not finite:
+        rows, cols = np.nonzero(~np.isfinite(a))
         raise ValueError(f"{name} must be finite; non-finite value at posture {rows[0]}, "
                          f"joint {cols[0]}")
     return a, single
@@ -124,22 +144,29 @@ class Hand:
         The left hand is the right hand mirrored in the wrist frame's x = 0 plane.
     wrist_pose : (4, 4) array, optional
         ``world_T_wrist``: places the wrist frame in a world frame (default identity).
+    backend : ``"auto"``, ``"compiled"`` or ``"vm"``, optional
+        How the generated functions run (:mod:`handsym._functions`): compiled C (built once
+        per user and cached), CasADi's virtual machine, or compiled when a C compiler works
+        (default: ``$HANDSYM_BACKEND``, else ``"auto"``). The numbers are the same.
 
     Joint angles are radians, ordered q1..q25 as in :data:`handsym.model.JOINT_NAMES`.
     """
 
     def __init__(self, hl: float | None = None, hb: float | None = None, *,
-                 preset: str = "thesis", side: str = "right", wrist_pose=None):
+                 preset: str = "thesis", side: str = "right", wrist_pose=None,
+                 backend: str | None = None):
         self._model = HandModel.from_anthropometry(hl, hb, preset=preset, side=side)
         self._wrist_pose = as_rigid_transform(np.eye(4) if wrist_pose is None else wrist_pose)
         self._p_all = self._model.all_parameters
+        self._backend = _functions.check_backend(backend)
 
     @classmethod
-    def from_model(cls, model: HandModel, wrist_pose=None) -> Hand:
+    def from_model(cls, model: HandModel, wrist_pose=None, backend: str | None = None) -> Hand:
         hand = cls.__new__(cls)
         hand._model = model
         hand._wrist_pose = as_rigid_transform(np.eye(4) if wrist_pose is None else wrist_pose)
         hand._p_all = model.all_parameters
+        hand._backend = _functions.check_backend(backend)
         return hand
 
     def __repr__(self) -> str:
@@ -152,6 +179,8 @@ class Hand:
     hb = property(lambda self: self._model.hb, doc="Hand breadth (mm).")
     side = property(lambda self: self._model.side, doc='"right" or "left".')
     preset = property(lambda self: self._model.preset, doc="Name of the preset.")
+    backend = property(lambda self: self._backend,
+                       doc='The backend asked for: "auto", "compiled" or "vm".')
     fingers = FINGER_NAMES
     joint_names = JOINT_NAMES
     joints = JOINTS
@@ -173,7 +202,7 @@ class Hand:
 
     def with_wrist_pose(self, wrist_pose) -> Hand:
         """The same hand with its wrist placed at ``wrist_pose`` (``world_T_wrist``)."""
-        return Hand.from_model(self._model, wrist_pose)
+        return Hand.from_model(self._model, wrist_pose, backend=self._backend)
 
     def finger_joints(self, finger: str) -> tuple[int, ...]:
         """Positions in q of the joints of ``finger``."""
@@ -195,6 +224,8 @@ class Hand:
     # ---- frames ---------------------------------------------------------------------------
     def _to_frame_points(self, p: np.ndarray, frame: str) -> np.ndarray:
         """Points (..., 3) from the right-hand wrist frame to the requested frame and side."""
+        if frame == "wrist" and self._model.side == "right":
+            return p  # nothing to move (the common case first: microsecond calls)
         check_name("frame", frame, FRAMES)
         if self.side == "left":
             p = p @ _MIRROR3
@@ -205,6 +236,8 @@ class Hand:
 
     def _to_frame_vectors(self, v: np.ndarray, frame: str, axis: int) -> np.ndarray:
         """Direction vectors stacked along ``axis`` (size 3): mirror and rotate only."""
+        if frame == "wrist" and self._model.side == "right":
+            return v  # nothing to turn (the common case first: microsecond calls)
         check_name("frame", frame, FRAMES)
         M = np.eye(3)
         if self.side == "left":
@@ -224,32 +257,39 @@ class Hand:
         Rows are thumb, index, middle, ring, small; ``frame`` is ``"wrist"`` or ``"world"``.
         """
         Q, single = as_postures(q)
-        out = np.asarray(_functions.function("hand_fingertips")(Q.T, self._p_all))
-        tips = out.T.reshape(-1, 5, 3)
-        tips = self._to_frame_points(tips, frame)
-        return tips[0] if single else tips
+        (tips,) = _functions.evaluate("hand_fingertips", Q[0] if single else Q, self._p_all,
+                                      backend=self._backend)
+        return self._to_frame_points(tips.swapaxes(-1, -2), frame)  # (N, 5, 3) / (5, 3)
 
     def _finger_q(self, finger: str, q) -> tuple[np.ndarray, bool]:
         """Accept q of shape (25,)/(N, 25) or (n_finger,)/(N, n_finger) for one finger."""
         check_name("finger", finger, FINGER_NAMES)
         chain = FINGERS[finger]
         try:
-            whole_hand = np.shape(q)[-1:] == (N_JOINTS,)
+            shape = q.shape if type(q) is np.ndarray else np.shape(q)
+            whole_hand = shape[-1:] == (N_JOINTS,)
         except ValueError:  # ragged input: let as_postures explain
             whole_hand = True
         if whole_hand:
             Q, single = as_postures(q)
-            return Q[:, list(chain.joint_indices)], single
+            return Q[:, _FINGER_SLICES[finger]], single
         return as_postures(q, chain.n_joints,
                            name=f"q (for the {finger}: {N_JOINTS} or {chain.n_joints} angles)")
 
+    def _finger_args(self, finger: str, q) -> tuple[np.ndarray, bool]:
+        """``_finger_q`` shaped for ``_functions.evaluate``: (n,) for one posture, else (N, n)."""
+        if type(q) is np.ndarray and q.shape == (N_JOINTS,):  # the hot case: one index op
+            check_name("finger", finger, FINGER_NAMES)
+            return as_postures(q)[0][0, _FINGER_SLICES[finger]], True
+        Q, single = self._finger_q(finger, q)
+        return (Q[0] if single else Q), single
+
     def fingertip(self, finger: str, q, frame: str = "wrist") -> np.ndarray:
         """One fingertip (mm): (3,) or (N, 3). ``q``: the 25 angles or the finger's own."""
-        Q, single = self._finger_q(finger, q)
-        out = np.asarray(_functions.function(f"{finger}_fingertip")(
-            Q.T, self._model.parameters[finger])).T
-        out = self._to_frame_points(out, frame)
-        return out[0] if single else out
+        x, _ = self._finger_args(finger, q)
+        (out,) = _functions.evaluate(f"{finger}_fingertip", x, self._model.parameters[finger],
+                                     backend=self._backend)
+        return self._to_frame_points(out[..., 0], frame)  # (N, 3) / (3,)
 
     def jacobian(self, finger: str, q, frame: str = "wrist") -> np.ndarray:
         """d fingertip / d q of ``finger`` (mm/rad): (3, n) or (N, 3, n).
@@ -257,12 +297,10 @@ class Hand:
         ``q`` is the 25 angles (or the finger's own n angles); columns follow the finger's
         joints in chain order (``hand.finger_joints(finger)``).
         """
-        Q, single = self._finger_q(finger, q)
-        n = FINGERS[finger].n_joints
-        _, J = _functions.function(f"{finger}_jacobian")(Q.T, self._model.parameters[finger])
-        J = np.asarray(J).reshape(3, -1, n).transpose(1, 0, 2)  # (N, 3, n)
-        J = self._to_frame_vectors(J, frame, axis=1)
-        return J[0] if single else J
+        x, _ = self._finger_args(finger, q)
+        _, J = _functions.evaluate(f"{finger}_jacobian", x, self._model.parameters[finger],
+                                   backend=self._backend)
+        return self._to_frame_vectors(J, frame, axis=-2)  # (N, 3, n) / (3, n)
 
     def frames(self, q, frame: str = "wrist") -> dict[str, np.ndarray]:
         """Every frame of every finger: ``{finger: (n + 1, 4, 4)}`` or ``(N, n + 1, 4, 4)``.
@@ -275,9 +313,10 @@ class Hand:
         out = {}
         for finger, chain in FINGERS.items():
             k = chain.n_joints + 1
-            M = np.asarray(_functions.function(f"{finger}_frames")(
-                Q[:, list(chain.joint_indices)].T, self._model.parameters[finger]))
-            T = M.reshape(4, -1, k, 4).transpose(1, 2, 0, 3)  # (N, k, 4, 4)
+            (M,) = _functions.evaluate(f"{finger}_frames", Q[:, _FINGER_SLICES[finger]],
+                                       self._model.parameters[finger], backend=self._backend)
+            # M (N, 4, 4k) views a (N, 4k, 4) buffer: column-major 4x4 blocks side by side
+            T = M.swapaxes(1, 2).reshape(-1, k, 4, 4).swapaxes(2, 3)  # (N, k, 4, 4)
             if self.side == "left":
                 T = _MIRROR4 @ T @ _MIRROR4
             if frame == "world":

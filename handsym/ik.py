@@ -15,6 +15,13 @@ Two solvers, both on the generated fingertip and Jacobian functions:
     the deviation from the neutral posture (Table 3.3) normalised by each joint's range. When the
     target is out of reach it falls back to the closest reachable point and says so
     (``status="unreachable"``).
+  - The default start (no ``q0``) is refined by the Newton iteration below (one vectorised
+    call for a batch). Where that lands on the target (to 1e-12 mm), the distance objective's
+    IPOPT is warm-started there with bound pushes and bound multipliers of 1e-14: IPOPT's KKT
+    test then usually passes at iteration 0 and IPOPT returns the point it verified, and the
+    discomfort objective starts from that feasible point. Where Newton misses (joint-limited
+    or unreachable targets; targets provably out of reach skip it), IPOPT solves from the
+    unrefined start exactly as without the refinement. A given ``q0`` is IPOPT's start as is.
 
 * ``method="newton"``: Newton-Raphson on the fingertip residual (Section 3.6), started with
   steepest-descent steps while the fingertip is far from the target, Levenberg-Marquardt damped
@@ -68,6 +75,27 @@ _IPOPT_OPTIONS = {
     # A zero-residual target must be met to ~1e-9 mm; this keeps IPOPT from stopping early.
     "ipopt.acceptable_iter": 0,
 }
+#: IPOPT warm-started at a posture already on the target (the default start refined by Newton):
+#: the start is kept (bound pushes of 1e-14), the bound multipliers start at ~1e-14 and no
+#: least-squares multiplier estimate is made (it costs a factorisation), so the KKT test at
+#: iteration 0 (tol 1e-10) passes when the start is a zero-residual point, and IPOPT returns it.
+#: Otherwise IPOPT iterates from there with a small barrier parameter.
+_IPOPT_WARM_OPTIONS = {
+    **_IPOPT_OPTIONS,
+    "ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-12,
+    "ipopt.warm_start_bound_push": 1e-14, "ipopt.warm_start_bound_frac": 1e-14,
+    "ipopt.warm_start_slack_bound_push": 1e-14, "ipopt.warm_start_slack_bound_frac": 1e-14,
+    "ipopt.warm_start_mult_bound_push": 1e-14, "ipopt.constr_mult_init_max": 0.0,
+}
+#: The discomfort objective from a start already on the target (the Newton-refined default
+#: start): a monotone barrier from a small mu, the start kept nearly as given.
+_IPOPT_FEASIBLE_START_OPTIONS = {
+    **_IPOPT_OPTIONS,
+    "ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-4,
+}
+#: The default IPOPT start is refined by the Newton iteration to this residual (mm): a start this
+#: close meets IPOPT's KKT test (tol 1e-10 on the gradient ~ 2 J^T e) at iteration 0.
+_NEWTON_START_MM = 1e-12
 #: IPOPT results closer than this (mm) but not on the target get a projected Newton polish,
 #: which drives the residual below 1e-2 * _POLISH_TOL.
 _POLISH_BELOW_MM = 1e-2
@@ -226,9 +254,11 @@ def _n_params(finger: str) -> int:
 
 
 @cache
-def _ipopt_solver(finger: str, objective: str, coupled: bool) -> ca.Function:
+def _ipopt_solver(finger: str, objective: str, coupled: bool, warm: bool = False) -> ca.Function:
     """IPOPT for one finger; parameters: target (3), model parameters, then for discomfort the
-    neutral posture (n), the joint ranges (n) and the weights (n)."""
+    neutral posture (n), the joint ranges (n) and the weights (n). ``warm``: the options for a
+    start already on the target (``_IPOPT_WARM_OPTIONS`` for the distance,
+    ``_IPOPT_FEASIBLE_START_OPTIONS`` for the discomfort)."""
     red = reduction(finger, coupled)
     n, m = red.E.shape
     tip = _functions.function(f"{finger}_fingertip")
@@ -245,8 +275,10 @@ def _ipopt_solver(finger: str, objective: str, coupled: bool) -> ca.Function:
         neutral, span, w = (P[3 + npar + k * n: 3 + npar + (k + 1) * n] for k in range(3))
         dev = (q - neutral) / span
         nlp = {"x": z, "p": P, "f": ca.dot(w * dev, dev), "g": tip(q, P[3:3 + npar]) - P[:3]}
-    return ca.nlpsol(f"{finger}_ik_{objective}{'_coupled' if coupled else ''}", "ipopt", nlp,
-                     dict(_IPOPT_OPTIONS))
+    name = f"{finger}_ik_{objective}{'_coupled' if coupled else ''}{'_warm' if warm else ''}"
+    options = (_IPOPT_OPTIONS if not warm else
+               _IPOPT_WARM_OPTIONS if objective == "distance" else _IPOPT_FEASIBLE_START_OPTIONS)
+    return ca.nlpsol(name, "ipopt", nlp, dict(options))
 
 
 def _solve3(A, b):
@@ -556,8 +588,8 @@ def _finish(hand, finger, red, z, target_model, target_given, frame, tol, method
                     float(tol), message)
 
 
-def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
-    S = _ipopt_solver(finger, objective, coupled)
+def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights, warm=False):
+    S = _ipopt_solver(finger, objective, coupled, warm)
     p = hand.parameters(finger)
     if objective == "distance":
         r0 = _model_tips(hand, finger, red, z0[None])[0] - t  # the lifted residual at z0
@@ -577,17 +609,48 @@ def _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, weights):
               "max_iterations" if rs == "Maximum_Iterations_Exceeded" else
               "infeasible" if rs in _IPOPT_INFEASIBLE else "solver_failed")
     z = np.clip(z, lo, hi)
-    iterations = int(stats["iter_count"])
-    # An interior-point iterate stays a hair inside its bounds: a target whose posture has
-    # joints exactly at their limits (a fully extended finger) ends up ~1e-6 mm short after the
-    # clip. A few projected Newton steps from there land on it exactly.
-    d = _distance(hand, finger, red, z[None], t)[0]
+    z, its, _ = _polish(hand, finger, red, coupled, t, z, lo, hi)
+    return z, int(stats["iter_count"]) + its, status
+
+
+def _polish(hand, finger, red, coupled, t, z, lo, hi, d=None):
+    """An interior-point iterate stays a hair inside its bounds: a target whose posture has
+    joints exactly at their limits (a fully extended finger) ends up ~1e-6 mm short after the
+    clip. A few projected Newton steps from there land on it exactly.
+
+    Returns z, the Newton iterations used and the distance (mm) of z, or None when it was
+    polished (the caller recomputes the fingertip)."""
+    if d is None:
+        d = _distance(hand, finger, red, z[None], t)[0]
     if _POLISH_BELOW_MM > d > 1e-2 * _POLISH_TOL:
         Zp, its, _, dp, _ = _run_newton(hand, finger, red, coupled, t[None], z[None], lo, hi,
                                         _POLISH_TOL)
         if dp[0] < d:
-            z, iterations = Zp[0], iterations + int(its[0])
-    return z, iterations, status
+            return Zp[0], int(its[0]), None
+    return z, 0, d
+
+
+def _certify(hand, finger, red, coupled, t, z, tip, lo, hi):
+    """IPOPT on the distance objective warm-started at z, whose fingertip ``tip`` (model
+    frame) is already on the target t: IPOPT checks the KKT conditions there (usually passing at
+    iteration 0) or iterates on. Returns z, IPOPT's iterations, the fingertip at z (None if it
+    moved) and the status, or None if IPOPT did not converge."""
+    S = _ipopt_solver(finger, "distance", coupled, True)
+    m = len(lo)
+    x0, bounds = np.empty(m + 3), np.full((2, m + 3), np.inf)
+    x0[:m], x0[m:] = z, tip - t
+    bounds[0, :m], bounds[1, :m], bounds[0, m:] = lo, hi, -np.inf
+    sol = S(x0=x0, p=np.concatenate((t, hand.parameters(finger))), lbx=bounds[0],
+            ubx=bounds[1], lbg=0, ubg=0)
+    stats = S.stats()
+    if stats["return_status"] not in _IPOPT_CONVERGED:
+        return None
+    zi = np.clip(np.array(sol["x"]).ravel()[:len(lo)], lo, hi)
+    its = int(stats["iter_count"])
+    if np.array_equal(zi, z):
+        return z, its, tip, "converged"
+    zi, itp, _ = _polish(hand, finger, red, coupled, t, zi, lo, hi)
+    return zi, its + itp, None, "converged"
 
 
 def _model_tips(hand, finger, red, Z):
@@ -614,12 +677,16 @@ def _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol, closed_form=Fals
     p = hand.parameters(finger)
     stop, far = tol / 100.0, NEWTON_FAR_FRACTION * length
     m = Z0.shape[1]
-    fixed = np.r_[p, lo, hi, stop, far, float(closed_form)]
-    X = np.empty((k, m + 4 + len(fixed)))
+    npar = len(p)
+    X = np.empty((k, m + 4 + npar + 2 * m + 3))
     X[:, :m] = Z0
     X[:, m] = 0.0
     X[:, m + 1:m + 4] = T
-    X[:, m + 4:] = fixed
+    j = m + 4
+    X[:, j:j + npar] = p
+    X[:, j + npar:j + npar + m] = lo
+    X[:, j + npar + m:j + npar + 2 * m] = hi
+    X[:, -3:] = stop, far, float(closed_form)
     Z = np.array(Z0, dtype=float)
     its = np.zeros(k)
     last = np.zeros(k)
@@ -725,8 +792,10 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     closed_form_in_newton = False
     if q0 is None:
         Z0 = np.tile(su.z_neutral, (len(T), 1))
-        if method == "newton" and not coupled and not hold:
-            closed_form_in_newton = finger in CLOSED_FORM_FINGERS  # done inside the function
+        if not hold and (not coupled or method == "ipopt"):
+            # The closed-form ab/ad start is computed inside the Newton function (IPOPT's
+            # fallback start, with the coupled closed form, is made below where needed).
+            closed_form_in_newton = finger in CLOSED_FORM_FINGERS
         elif not hold:
             Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
     else:
@@ -755,6 +824,23 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
     if method == "newton":
         Z, its, st, dist, tips = _run_newton(hand, finger, red, coupled, T, Z0, lo, hi, tol,
                                              closed_form=closed_form_in_newton)
+    warm = np.zeros(len(T), bool)
+    if method == "ipopt" and q0 is None:
+        # The default start refined by the (vectorised) Newton iteration. Where it lands on the
+        # target, the distance objective's IPOPT starts there and only has to verify the KKT
+        # conditions, and the discomfort objective's starts from a feasible point; elsewhere
+        # (joint-limited or unreachable targets) IPOPT solves from the unrefined start.
+        sel = np.flatnonzero(~out_of_reach)
+        if len(sel):
+            Zn, its_n, _, dist_n, tips_n = _run_newton(hand, finger, red, coupled, T[sel],
+                                                       Z0[sel], lo, hi, 100 * _NEWTON_START_MM,
+                                                       closed_form=closed_form_in_newton)
+            warm[sel] = dist_n <= _NEWTON_START_MM * 10
+            Zw, its_w, tips_w = (np.zeros_like(Z0), np.zeros(len(T), int),
+                                 np.zeros((len(T), 3)))
+            Zw[sel], its_w[sel], tips_w[sel] = Zn, its_n, tips_n
+        if closed_form_in_newton and not warm.all():
+            Z0 = _closed_form_start(hand, finger, red, T, Z0, lo, hi, bool(coupled))
     for k in range(len(T)):
         if infeasible is not None and infeasible[k]:
             q_start = red.q(Zs[k])
@@ -781,9 +867,19 @@ def solve(hand, finger: str, target, method: str = "ipopt", objective: str = "di
             results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
                                  iterations=it, solver_status=status, tip_model=tip, **common)
         else:
+            cert = (_certify(hand, finger, red, coupled, T[k], Zw[k], tips_w[k], lo, hi)
+                    if warm[k] and objective == "distance" else None)
+            if cert is not None:
+                z, it, tip, status = cert
+                results[k] = _finish(hand, finger, red, z, T[k], targets[k], frame, tol,
+                                     iterations=it + int(its_w[k]), solver_status=status,
+                                     tip_model=tip, **common)
+                continue
+            z0 = Zw[k] if warm[k] else Z0[k]
             results[k] = _solve_ipopt_one(hand, finger, red, objective, coupled, T[k],
-                                          targets[k], Z0[k], lo, hi, w, frame, tol,
-                                          out_of_reach[k], common)
+                                          targets[k], z0, lo, hi, w, frame, tol,
+                                          out_of_reach[k], common,
+                                          int(its_w[k]) if warm[k] else None)
     return results[0] if single else IKBatchResult(tuple(results))
 
 
@@ -805,16 +901,21 @@ def _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol, out_of_reach):
 
 
 def _solve_ipopt_one(hand, finger, red, objective, coupled, t, target_given, z0, lo, hi, w,
-                     frame, tol, out_of_reach, common):
+                     frame, tol, out_of_reach, common, refined=None):
+    """IPOPT on one target from z0. ``refined``: None, or the Newton iterations (counted in the
+    result) that refined z0 onto the target (then the discomfort objective starts feasible)."""
+    start_iterations = refined or 0
     fin = dict(hand=hand, finger=finger, red=red, target_model=t, target_given=target_given,
                frame=frame, tol=tol, **common)
     if objective == "distance":
         z, d, it, status = _closest(hand, finger, red, coupled, t, z0, lo, hi, w, tol,
                                     out_of_reach)
-        return _finish(z=z, iterations=it, solver_status=status, **fin)
-    it = 0
+        return _finish(z=z, iterations=it + start_iterations, solver_status=status, **fin)
+    it = start_iterations
     if not out_of_reach:
-        z, it, status = _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, w)
+        z, it1, status = _run_ipopt(hand, finger, red, objective, coupled, t, z0, lo, hi, w,
+                                    warm=refined is not None)
+        it += it1
         if _distance(hand, finger, red, z[None], t)[0] <= tol:
             return _finish(z=z, iterations=it, solver_status=status, **fin)
     # Not on the target: find the closest reachable point first.

@@ -50,6 +50,25 @@ def forward_kinematics(hand, out: Path) -> list[str]:
     return lines
 
 
+def backends(hand, out: Path) -> list[str]:
+    """The compiled backend beside CasADi's virtual machine on the same batch."""
+    from handsym import Hand, _functions
+
+    used = _functions.backend_name("hand_fingertips", hand.backend)
+    Q = hand.random_postures(20_000, rng=1)
+    vm = Hand.from_model(hand.model, hand.wrist_pose, backend="vm")
+    lines = [f"backend in use: {used} (asked for {hand.backend!r})"]
+    for label, h in (("this hand's backend", hand), ("CasADi virtual machine", vm)):
+        h.fingertips(Q[:10])
+        t0 = time.perf_counter()
+        tips = h.fingertips(Q)
+        dt = time.perf_counter() - t0
+        lines.append(f"{label:<24} {len(Q) / dt / 1e6:6.2f} M postures/s")
+    lines.append(f"largest difference between the two: "
+                 f"{np.abs(tips - hand.fingertips(Q)).max():.1e} mm")
+    return lines
+
+
 def inverse_kinematics(hand, out: Path) -> list[str]:
     """The thesis's Section 6.2 index target (HL = 200) solved three ways; every fingertip of a
     random posture recovered with ``ik_hand``."""
@@ -115,10 +134,27 @@ def workspace_figure(hand, out: Path) -> list[str]:
             f"{d:.1f} mm away", "wrote workspace_index.png"]
 
 
+def grasping(hand, out: Path) -> list[str]:
+    """Thesis Figure 6.5: the mug, drink -> the handle; one figure and the plan as JSON."""
+    from handsym.grasp import load_object, plan
+    from handsym.grasp.plotting import plot_plan
+
+    mug = load_object("mug")
+    p = plan(hand, mug, "drink", temperature="hot")
+    plot_plan(p, mug, hand, path=out / "grasp_mug_drink.png")
+    (out / "grasp_mug_drink.json").write_text(json.dumps(p.to_dict(), indent=2))
+    worst = max(c.distance for c in p.contacts)
+    return [f"mug, drink, hot: {p.action} on the {p.part} with {', '.join(p.fingers)}",
+            f"{len(p.contacts)} contacts on the surface (worst {worst:.3f} mm)",
+            "wrote grasp_mug_drink.png, grasp_mug_drink.json"]
+
+
 #: The demo's steps, in order: (title, function).
 STEPS = [("forward kinematics", forward_kinematics),
          ("inverse kinematics", inverse_kinematics),
          ("export URDF and MJCF", export_files),
+         ("task-oriented grasping", grasping),
+         ("compiled backend", backends),
          ("workspace", workspace_figure)]
 
 
