@@ -299,8 +299,10 @@ md(r"""
   finger; the two flat sides are the ab/adduction limits (−13°, 42°), where the planar
   flexion chain is singular everywhere (a 3-dimensional set in joint space whose image is a planar
   region). The ring's shell is thinner sideways (ab/ad −14..20°) and is displaced by the small CMC
-  motion (0..10°). The thumb's envelope is a twisted shell in front of the palm; its outer cap is
-  the Type I set (the straight thumb, q3 = q4 = q5 = 0) swept by the two CMC joints.
+  motion (0..10°). The thumb's envelope is a thick C-shaped shell (seen from the back of the
+  hand) around its CMC joint, opening toward the palm and spanning about −90..+60 mm in z; its
+  outer cap is the Type I set (the straight thumb, q3 = q4 = q5 = 0) swept by the two CMC joints,
+  its inner wall the flexed thumb, its ends the CMC limits.
 * **Surprises.** (1) The thumb's Type I set lies on q3's lower limit. (2) Index/middle have a
   Type I set the thesis does not mention: the fingertip on the MCP ab/ad axis (the fingertip
   does not move when the abduction turns), whose image is a curve — kept and marked. (3) The
