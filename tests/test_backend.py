@@ -46,8 +46,11 @@ def test_compiled_equals_vm_every_function(name):
     assert len(got) == len(want) == len(compiled.output_shapes)
     for g, w, (r, c) in zip(got, want, compiled.output_shapes):
         assert g.shape == w.shape == (64, r, c)
-        np.testing.assert_allclose(g, w, rtol=0, atol=1e-12)
-        assert np.abs(g).max() > 1.0  # not a vacuous comparison of zeros
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-12)  # NaN where the VM has NaN
+        # not a vacuous comparison of zeros or NaNs (a workspace set's solved joint is NaN
+        # where it has no real root, as for many of these random inputs)
+        finite = np.isfinite(w)
+        assert finite.mean() > 0.2 and np.abs(g[finite]).max() > 1.0
     # one point at a time (the fast single path) equals the batch row
     for k in (0, 17, 63):
         single = compiled(*(x[k] for x in inputs))
