@@ -419,6 +419,57 @@ def test_mug_actions_and_fingers():
         plan(HAND, mug, "throw")
 
 
+def _skeleton(frames, finger):
+    """The finger's joint points (object frame) with coincident D-H origins dropped, one
+    per segment boundary of FINGERS[finger].segments."""
+    P = [frames[finger][0, :3, 3]]
+    for T in frames[finger][1:]:
+        if np.linalg.norm(T[:3, 3] - P[-1]) > 1e-9:
+            P.append(T[:3, 3])
+    P = np.array(P)
+    assert len(P) == len(FINGERS[finger].segments) + 1
+    return P
+
+
+def test_mug_drink_fingers_through_the_handle():
+    """Figure 6.5 as a person drinks: the index and middle (and ring) pass through the
+    handle's opening and curl round its bar, the thumb on top of the handle."""
+    mug = load_object("mug")
+    p = plan(HAND, mug, "drink")
+    assert p.part == "handle" and p.fingers == ("thumb", "index", "middle", "ring")
+    _check_plan_geometry(p, mug, HAND)
+    handle = mug.parts["handle"].shape
+    c, R, r = handle.center, handle.major_radius, handle.minor_radius
+    axis, e1 = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])  # as mug.toml says
+    e2 = np.cross(axis, e1)
+    frames = HAND.with_wrist_pose(p.wrist_pose).frames(p.q, frame="world")
+    s = np.linspace(0.0, 1.0, 101)[:, None]
+    for f in ("index", "middle", "ring"):
+        P = _skeleton(frames, f) - mug.initial_position
+        k = FINGERS[f].segments.index("proximal")
+        pts = np.concatenate([P[i] + s * (P[i + 1] - P[i]) for i in (k, k + 1)])
+        d = pts - c
+        in_plane = np.hypot(d @ e1, d @ e2)
+        inside = (np.abs(d @ axis) < r) & (in_plane < R - r) & (d @ e1 > 0)
+        assert inside.any(), f"the {f} does not pass through the handle's opening"
+        # beyond the opening the finger comes round the bar: its tip lies outside the ring's
+        # centre circle (past the bar's centre line), its distal phalanx pointing back
+        # against the direction the proximal phalanx passed through the opening
+        tip = P[-1] - c
+        assert np.hypot(tip @ e1, tip @ e2) > R, f
+        through = (P[k + 1] - P[k]) @ axis
+        back = (P[-1] - P[-2]) @ axis
+        assert through * back < 0, f
+        # and stays near the bar (curled round it, not laid along the mug's wall)
+        assert np.hypot(tip @ e1, tip @ e2) < R + r + 25.0, f
+        assert abs(tip @ axis) < 25.0, f
+    thumb = [k for k in p.contacts if k.finger == "thumb"]
+    assert thumb, "the thumb has no contact"
+    pt = thumb[0].achieved - mug.initial_position
+    assert abs(float(handle.signed_distance(pt))) < 0.5  # on the handle
+    assert (pt - c) @ np.array([0.0, 0.0, 1.0]) > R  # on its top, above the bar's centre line
+
+
 def test_two_hands_exactly_when_D_exceeds_HL():
     bb = plan(HAND, "basketball", "hold")
     assert bb.hands == 2 and {hg.side for hg in bb.hand_grasps} == {"right", "left"}

@@ -28,7 +28,7 @@ from handsym.grasp.shapes import SHAPE_FIELDS, SHAPES, Primitive, frame_from_axi
 GRAVITY = 9.80665  # m/s²
 #: Objects heavier than this are "heavy" for the decision unless the file says otherwise (N).
 HEAVY_WEIGHT_N = 10.0
-METHODS = ("sphere_precision", "wrap", "spread", "pinch", "lateral_pinch", "touch")
+METHODS = ("sphere_precision", "wrap", "hook", "spread", "pinch", "lateral_pinch", "touch")
 
 
 class ObjectFileError(ValueError):

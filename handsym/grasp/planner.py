@@ -209,7 +209,7 @@ def plan(hand, obj, task: str, *, place_wrist: bool = True, **attributes) -> Pla
     for h, s in zip(hands, specs):
         hg = method(h, obj, s, part, fingers, side=h.side)
         synthesis.check_grasp(obj, h, hg)
-        if spec.method != "wrap":
+        if spec.method not in ("wrap", "hook"):  # closed until contact, not IK targets
             hg = _whole_hand_ik(h, obj, hg)
         grasps.append(hg)
     for hg in grasps:
