@@ -41,6 +41,7 @@ from handsym.grasp.decision import fit
 from handsym.grasp.plotting import plot_plan
 from handsym.grasp.stability import classify_equilibrium, tipping_check
 from handsym.grasp.synthesis import thumb_index_gap
+from handsym.model import FINGERS
 
 plt.rcParams["figure.dpi"] = 60  # small stored figures
 hand = Hand()            # HL = 190 mm, HB = 90 mm (Section 5.5)
@@ -117,7 +118,12 @@ assert hands_needed(240, 190) == 2 and hands_needed(80, 190) == 1
 md("""
 ## The flowchart on the mug: Figures 6.5, 6.6, 6.7
 
-Figure 6.5: drink, normal, light → the handle (PH3, thumb, index, middle, ring: ρ = 50 mm).
+Figure 6.5: drink, normal, light → the handle (PH3, thumb, index, middle, ring: ρ = 50 mm),
+held as a person drinks: the index, middle and ring pass through the handle's opening and
+curl round its bar (each joint closing until contact, Figure 6.1's circular movement round
+the bar's cross-section), the thumb's fingertip on top of the handle (method `hook`). The
+shipped handle is a realistic one three fingers fit through: a 44 mm tall, 22 mm deep opening,
+a 12 mm bar.
 Figure 6.6: move, normal, heavy → a power grasp of the side (PG).
 Figure 6.7: move, hot → the top with precision (PH4, ρ = 80 mm).
 Renders: each segment is drawn as a capsule of its width; x marks a contact target on the
@@ -138,6 +144,19 @@ for fig_no, task, attrs in (("6.5", "drink", dict(temperature="normal", weight="
     plt.show()
 assert (figs["6.5"].part, figs["6.5"].action) == ("handle", "PH3")
 assert figs["6.5"].fingers == ("thumb", "index", "middle", "ring")
+# the fingers through the opening: a point of each proximal phalanx between the bar and the
+# mug's wall, within the ring's plane slab; the thumb touches the handle's top
+handle = mug.parts["handle"].shape
+fr = hand.with_wrist_pose(figs["6.5"].wrist_pose).frames(figs["6.5"].q, frame="world")
+for f in ("index", "middle", "ring"):
+    k = FINGERS[f].joints.index(f"{f}_mcp_flex")
+    a, b = fr[f][k, :3, 3], fr[f][k + 1, :3, 3]
+    d = a + np.linspace(0, 1, 101)[:, None] * (b - a) - handle.center
+    inside = (np.abs(d[:, 1]) < handle.minor_radius) & (d[:, 0] > 0) & (
+        np.hypot(d[:, 0], d[:, 2]) < handle.major_radius - handle.minor_radius)
+    assert inside.any(), f
+thumb = [c for c in figs["6.5"].contacts if c.finger == "thumb"]
+assert thumb and thumb[0].achieved[2] > handle.center[2] + handle.major_radius
 assert (figs["6.6"].part, figs["6.6"].action) == ("side", "PG")
 assert (figs["6.7"].part, figs["6.7"].action) == ("top", "PH4")
 for p in figs.values():

@@ -644,14 +644,13 @@ def hook(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                 shape, sample_chain(_phalanges(P[f], f, ("proximal", "middle")))).any()]
             if len(through) < len({"index", "middle"} & set(long)):
                 raise GraspError("the index and middle do not pass through the opening")
-            notes = []
+            thumb = ""
             if "thumb" in fingers:
                 qt = _thumb_onto(hand, obj, part, q, T, thumb_side)
                 if qt is None:
-                    notes.append("the thumb finds no contact on the handle; it is left "
-                                 "extended")
+                    thumb = "; the thumb finds no contact on the handle, it is left extended"
                 else:
-                    q = qt
+                    q, thumb = qt, "; the thumb's fingertip on top of the handle"
             for f in FINGER_NAMES:
                 if f not in fingers:  # curled beside the others if it clears, else as usual
                     idx = list(hand.finger_joints(f))
@@ -668,11 +667,10 @@ def hook(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             last = str(exc)
             continue
         touching = sorted({c.finger for c in contacts}, key=FINGER_NAMES.index)
-        notes = [f"fingers through the {part.name}'s opening ({inset * opening:.0f} mm from "
-                 f"its centre, MCP joints {depth:.0f} mm before it), closed round the bar "
-                 f"until contact; thumb on top; touching: {', '.join(touching) or 'none'}"] \
-            + notes
-        return HandGrasp(side, T, q, hg.contacts, tuple(notes))
+        note = (f"fingers through the {part.name}'s opening ({inset * opening:.0f} mm from its "
+                f"centre, MCP joints {depth:.0f} mm before it), closed round the bar until "
+                f"contact{thumb}; touching: {', '.join(touching) or 'none'}")
+        return HandGrasp(side, T, q, hg.contacts, (note,))
     raise GraspError(f"no placement passes the fingers through the {part.name}'s opening "
                      f"({last})")
 
