@@ -431,18 +431,21 @@ def _skeleton(frames, finger):
     return P
 
 
-def test_mug_drink_fingers_through_the_handle():
+@pytest.mark.parametrize("side,hl,hb", [("right", 190.0, 90.0), ("left", 190.0, 90.0),
+                                        ("right", 160.0, 75.0)])
+def test_mug_drink_fingers_through_the_handle(side, hl, hb):
     """Figure 6.5 as a person drinks: the index and middle (and ring) pass through the
     handle's opening and curl round its bar, the thumb on top of the handle."""
     mug = load_object("mug")
-    p = plan(HAND, mug, "drink")
+    hand = Hand(hl=hl, hb=hb, side=side)
+    p = plan(hand, mug, "drink")
     assert p.part == "handle" and p.fingers == ("thumb", "index", "middle", "ring")
-    _check_plan_geometry(p, mug, HAND)
+    _check_plan_geometry(p, mug, hand)
     handle = mug.parts["handle"].shape
     c, R, r = handle.center, handle.major_radius, handle.minor_radius
     axis, e1 = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.0, 0.0])  # as mug.toml says
     e2 = np.cross(axis, e1)
-    frames = HAND.with_wrist_pose(p.wrist_pose).frames(p.q, frame="world")
+    frames = hand.with_wrist_pose(p.wrist_pose).frames(p.q, frame="world")
     s = np.linspace(0.0, 1.0, 101)[:, None]
     for f in ("index", "middle", "ring"):
         P = _skeleton(frames, f) - mug.initial_position
@@ -468,6 +471,14 @@ def test_mug_drink_fingers_through_the_handle():
     pt = thumb[0].achieved - mug.initial_position
     assert abs(float(handle.signed_distance(pt))) < 0.5  # on the handle
     assert (pt - c) @ np.array([0.0, 0.0, 1.0]) > R  # on its top, above the bar's centre line
+
+
+def test_hook_needs_a_handle(tmp_path):
+    path = tmp_path / "cup.toml"
+    path.write_text(GOOD.replace('method = "wrap"', 'method = "hook"'))
+    with pytest.raises(GraspError, match="hook grasp goes through a handle's opening: the "
+                                         "body is a cylinder, not a torus"):
+        plan(HAND, load_object(path), "drink")
 
 
 def test_two_hands_exactly_when_D_exceeds_HL():
