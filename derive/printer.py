@@ -8,6 +8,8 @@ shared with ``sympy.cse`` so the generated code stays readable and cheap.
 from __future__ import annotations
 
 import hashlib
+import json
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import sympy as sp
@@ -118,7 +120,6 @@ def emit_function(spec: FunctionSpec) -> str:
     for sym, expr in spec.preamble:
         lines.append(f"    {sym.name} = {pycode(expr)}")
     flat = [e for _, mat, _ in spec.outputs for e in mat.T]  # column-major like CasADi
-    used = {s.name for s in set().union(*(e.free_symbols for e in flat))} if flat else set()
     replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("x"), order="canonical")
     ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
     lines.append(f"    # {len(replacements)} common subexpressions, {ops} operations")
@@ -134,7 +135,6 @@ def emit_function(spec: FunctionSpec) -> str:
         lines.append(f"    {oname} = ca.reshape(ca.vertcat({body}), {mat.shape[0]}, "
                      f"{mat.shape[1]})")
         outs.append(oname)
-    del used
     in_names = [n for n, _, _ in spec.inputs]
     lines.append(f'    return ca.Function("{spec.name}", [{", ".join(in_names)}], '
                  f'[{", ".join(outs)}], {in_names!r}, {outs!r})')
@@ -160,3 +160,18 @@ def module_header(generator: str, inputs: str, fingerprint_: str, doc: str) -> s
         "# ruff: noqa\n"
         "import casadi as ca\n"
     )
+
+
+def emit_module(generator: str, inputs: str, fingerprint_: str, doc: str,
+                specs: Iterable[FunctionSpec]) -> str:
+    """A whole generated module: header, one builder per spec, and ``FUNCTIONS``."""
+    specs = list(specs)
+    parts = [module_header(generator, inputs, fingerprint_, doc)]
+    parts += ["\n\n" + emit_function(spec) for spec in specs]
+    parts.append(f"\n\nFUNCTIONS = {tuple(spec.name for spec in specs)!r}\n")
+    return "".join(parts)
+
+
+def emit_json(data) -> str:
+    """Generated JSON: sorted keys, one space indent, a final newline (byte-stable)."""
+    return json.dumps(data, indent=1, sort_keys=True) + "\n"

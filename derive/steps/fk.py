@@ -6,12 +6,10 @@ parameters: segment lengths and base pose) and ``generated/fk_latex.json`` (clos
 
 from __future__ import annotations
 
-import json
-
 import sympy as sp
 
 from derive import symbolic as sy
-from derive.printer import FunctionSpec, emit_function, fingerprint, module_header
+from derive.printer import FunctionSpec, emit_json, emit_module, fingerprint
 from handsym.model import FINGER_NAMES, FINGERS
 
 NAME = "forward kinematics"
@@ -129,20 +127,14 @@ def latex_forms() -> dict:
 
 def files(progress=print) -> dict[str, str]:
     fp = structure_fingerprint()
-    parts = [module_header("derive.steps.fk", "handsym.model.FINGERS", fp,
-                           "Forward kinematics of the five fingers: CasADi function builders.")]
-    names = []
+    specs = []
     for f in FINGER_NAMES:
         progress(f"  {f}: D-H product, fingertip, Jacobian, frames")
-        for spec in finger_specs(f):
-            parts.append("\n\n" + emit_function(spec))
-            names.append(spec.name)
+        specs += finger_specs(f)
     progress("  whole hand: fingertips")
-    spec = hand_spec()
-    parts.append("\n\n" + emit_function(spec))
-    names.append(spec.name)
-    parts.append(f"\n\nFUNCTIONS = {tuple(names)!r}\n")
+    specs.append(hand_spec())
+    module = emit_module("derive.steps.fk", "handsym.model.FINGERS", fp,
+                         "Forward kinematics of the five fingers: CasADi function builders.", specs)
     progress("  LaTeX of the closed-form fingertips")
     latex = {"generator": "derive.steps.fk", "inputs_fingerprint": fp, "fingertips": latex_forms()}
-    return {"fk.py": "".join(parts),
-            "fk_latex.json": json.dumps(latex, indent=1, sort_keys=True) + "\n"}
+    return {"fk.py": module, "fk_latex.json": emit_json(latex)}

@@ -24,12 +24,10 @@ fingertip's orientation is not), so only the fourth column is usable. The step e
 
 from __future__ import annotations
 
-import json
-
 import sympy as sp
 
 from derive import symbolic as sy
-from derive.printer import FunctionSpec, emit_function, fingerprint, module_header
+from derive.printer import FunctionSpec, emit_json, emit_module, fingerprint
 from derive.steps.fk import thesis_symbol_names
 from handsym.model import COUPLINGS, FINGER_NAMES, FINGERS
 
@@ -178,18 +176,14 @@ def planar_specs(finger: str) -> list[FunctionSpec]:
 
 def files(progress=print) -> dict[str, str]:
     fp = structure_fingerprint()
-    parts = [module_header("derive.steps.ik", "handsym.model.FINGERS, COUPLINGS", fp,
-                           "Closed forms from the Section 3.5 elimination: CasADi builders.")]
-    names = []
+    specs = []
     for f in PLANAR_FINGERS:
         progress(f"  {f}: ab/ad roots, coupled reduced system")
-        for spec in planar_specs(f):
-            parts.append("\n\n" + emit_function(spec))
-            names.append(spec.name)
-    parts.append(f"\n\nFUNCTIONS = {tuple(names)!r}\n")
+        specs += planar_specs(f)
+    module = emit_module("derive.steps.ik", "handsym.model.FINGERS, COUPLINGS", fp,
+                         "Closed forms from the Section 3.5 elimination: CasADi builders.", specs)
     progress("  element equations of every finger (LaTeX)")
     doc = {"generator": "derive.steps.ik", "inputs_fingerprint": fp,
            "frame": "finger base frame; d = (d_x, d_y, d_z) the fingertip",
            "fingers": elimination_json()}
-    return {"ik.py": "".join(parts),
-            "ik_elimination.json": json.dumps(doc, indent=1, sort_keys=True) + "\n"}
+    return {"ik.py": module, "ik_elimination.json": emit_json(doc)}

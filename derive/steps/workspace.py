@@ -27,7 +27,6 @@ fixed angles, parameters -> joint vector and fingertip) and ``generated/workspac
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from dataclasses import dataclass, field
 
@@ -35,7 +34,7 @@ import numpy as np
 import sympy as sp
 
 from derive import symbolic as sy
-from derive.printer import FunctionSpec, emit_function, fingerprint, module_header
+from derive.printer import FunctionSpec, emit_json, emit_module, fingerprint
 from handsym.model import FINGER_NAMES, FINGERS, JOINTS, HandModel
 
 NAME = "workspace singular sets"
@@ -637,17 +636,13 @@ def structure_fingerprint() -> str:
 
 def files(progress=print) -> dict[str, str]:
     fp = structure_fingerprint()
-    parts = [module_header("derive.steps.workspace", "handsym.model.FINGERS and JOINTS", fp,
-                           "Workspace singular sets with a solved joint: CasADi builders.")]
-    names = []
+    specs = []
     data = {"generator": "derive.steps.workspace", "inputs_fingerprint": fp, "fingers": {}}
     for f in FINGER_NAMES:
-        factored, records, specs, relations, unsupported = finger_sets(f, progress)
-        for spec in specs:
-            parts.append("\n\n" + emit_function(spec))
-            names.append(spec.name)
+        factored, records, finger_specs_, relations, unsupported = finger_sets(f, progress)
+        specs += finger_specs_
         data["fingers"][f] = {"minors": factored, "sets": records, "relations": relations,
                               "not_closed_form": unsupported}
-    parts.append(f"\n\nFUNCTIONS = {tuple(names)!r}\n")
-    return {"workspace.py": "".join(parts),
-            "workspace_sets.json": json.dumps(data, indent=1, sort_keys=True) + "\n"}
+    module = emit_module("derive.steps.workspace", "handsym.model.FINGERS and JOINTS", fp,
+                         "Workspace singular sets with a solved joint: CasADi builders.", specs)
+    return {"workspace.py": module, "workspace_sets.json": emit_json(data)}
