@@ -5,21 +5,7 @@ Run: ``python notebooks/make_02_inverse_kinematics.py``
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import nbformat
-from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
-
-CELLS = []
-
-
-def md(text: str) -> None:
-    CELLS.append(new_markdown_cell(text.strip("\n")))
-
-
-def code(text: str) -> None:
-    CELLS.append(new_code_cell(text.strip("\n")))
-
+from nbbuild import code, md, write
 
 md(r"""
 # 02 — Inverse kinematics: elimination, Newton-Raphson, optimisation
@@ -326,12 +312,7 @@ md(r"""
 
 
 def main() -> None:
-    nb = new_notebook(cells=CELLS, metadata={
-        "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
-        "language_info": {"name": "python"}})
-    out = Path(__file__).resolve().parent / "02_inverse_kinematics.ipynb"
-    nbformat.write(nb, out)
-    print(f"wrote {out}")
+    write("02_inverse_kinematics.ipynb")
 
 
 if __name__ == "__main__":

@@ -5,21 +5,7 @@ Run: ``python notebooks/make_03_workspace.py``
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import nbformat
-from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
-
-CELLS = []
-
-
-def md(text: str) -> None:
-    CELLS.append(new_markdown_cell(text.strip("\n")))
-
-
-def code(text: str) -> None:
-    CELLS.append(new_code_cell(text.strip("\n")))
-
+from nbbuild import code, md, write
 
 md(r"""
 # 03 — Workspace analysis (thesis Chapter 4)
@@ -318,12 +304,7 @@ md(r"""
 
 
 def main() -> None:
-    nb = new_notebook(cells=CELLS, metadata={
-        "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
-        "language_info": {"name": "python"}})
-    out = Path(__file__).resolve().parent / "03_workspace.ipynb"
-    nbformat.write(nb, out)
-    print(f"wrote {out}")
+    write("03_workspace.ipynb")
 
 
 if __name__ == "__main__":

@@ -1,20 +1,6 @@
 """Write notebooks/04_grasping.ipynb (run: python notebooks/make_04_grasping.py)."""
 
-import tempfile
-from pathlib import Path
-
-import nbformat as nbf
-
-cells = []
-
-
-def md(text):
-    cells.append(nbf.v4.new_markdown_cell(text.strip()))
-
-
-def code(text):
-    cells.append(nbf.v4.new_code_cell(text.strip()))
-
+from nbbuild import code, md, write
 
 md("""
 # Task-oriented grasping (thesis Chapters 5 and 6)
@@ -342,18 +328,4 @@ md("""
   1.1-1.7 mm inside the ball; the thesis does not check penetration.
 """)
 
-nb = nbf.v4.new_notebook()
-nb["cells"] = cells
-nb["metadata"]["kernelspec"] = {"name": "python3", "display_name": "Python 3",
-                                "language": "python"}
-out = Path(__file__).with_name("04_grasping.ipynb")
-try:  # store the outputs (figures, tables); the test suite executes the notebook again
-    import nbclient
-
-    with tempfile.TemporaryDirectory() as tmp:  # the notebook writes no files here
-        nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
-                                resources={"metadata": {"path": tmp}}).execute()
-except ImportError:
-    print("nbclient is not installed: the notebook is written without outputs")
-out.write_text(nbf.writes(nb))
-print(f"wrote {out}")
+write("04_grasping.ipynb", execute=True)
