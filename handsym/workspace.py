@@ -63,6 +63,15 @@ def relations(finger: str) -> MappingProxyType:
     return MappingProxyType(_data()["fingers"][finger]["relations"])
 
 
+@cache
+def _depends(finger: str, fname: str, free: tuple[str, str]) -> tuple[bool, bool]:
+    """Whether the solved relation ``fname`` involves each of the two free joints."""
+    eq = relations(finger)[fname]["equation"]
+    chain = FINGERS[finger]
+    return tuple(re.search(rf"\b[cs]{chain.joint_indices[chain.joints.index(j)] + 1}\b", eq)
+                 is not None for j in free)
+
+
 @dataclass(frozen=True)
 class SingularSet:
     """One singular set of a finger (thesis Section 4.3); angles in rad.
@@ -155,6 +164,7 @@ class Workspace:
         self._sets = _sets_of(finger)
         self._boundary_cache: dict = {}
         self._cloud = None
+        self._layout_cache = None
 
     def __repr__(self) -> str:
         c = self.counts()
@@ -193,9 +203,48 @@ class Workspace:
         (a0, a1), (b0, b1) = s.free_ranges
         return np.linspace(a0, a1, n), np.linspace(b0, b1, n)
 
+    def _layout(self):
+        """Per-set bookkeeping as arrays, built once (the sets and the hand are immutable):
+        base postures (S, n_joints), free joint indices (S, 2), solved joint index (S,) or -1,
+        free ranges (S, 2, 2)."""
+        if self._layout_cache is None:
+            base = np.tile(self._neutral, (len(self._sets), 1))
+            for s in self._sets:
+                for j, v in s.fixed.items():
+                    base[s.index, self.joints.index(j)] = v
+            free = np.array([[self.joints.index(j) for j in s.free] for s in self._sets])
+            solved = np.array([-1 if s.solved is None else self.joints.index(s.solved)
+                               for s in self._sets])
+            ranges = np.array([s.free_ranges for s in self._sets], dtype=float)
+            self._layout_cache = (base, free, solved, ranges)
+        return self._layout_cache
+
+    def _grids(self, idx: np.ndarray, n: int):
+        """(u1, u2), each (len(idx), n): the :meth:`_grid` of each set in ``idx``."""
+        r = self._layout()[3][idx]
+        return (np.linspace(r[:, 0, 0], r[:, 0, 1], n, axis=-1),
+                np.linspace(r[:, 1, 0], r[:, 1, 1], n, axis=-1))
+
     def _solved_values(self, sets, n: int) -> dict[int, np.ndarray]:
         """{set index: (n, n) solved joint angle, NaN outside its range} for solved sets."""
         out = {}
+        for i, dep, r in self._solved_roots(sets, n):
+            if dep == (False, True):
+                r = np.broadcast_to(r[None, :], (n, n))
+            elif dep == (True, False):
+                r = np.broadcast_to(r[:, None], (n, n))
+            out[i] = np.array(r)
+        return out
+
+    def _solved_roots(self, sets, n: int) -> list:
+        """[(set index, dep, r)] for the solved sets among ``sets``, in their order.
+
+        ``r``: the solved joint angle on the set's grid, NaN outside its range; (n,) when the
+        relation involves only the first (``dep`` (True, False)) or only the second (False,
+        True) free joint, else (n, n). Sets sharing a relation and its fixed joint values share
+        the roots (on the first member's grid); all groups of one relation go to its generated
+        function in one call.
+        """
         groups: dict = {}
         for s in sets:
             if s.solved is None:
@@ -204,38 +253,45 @@ class Workspace:
             qf = tuple(s.fixed[j] for j in rel["fixed_order"])
             groups.setdefault((s.solved_function, qf), []).append(s)
         p = self._hand.parameters(self.finger)
+        by_function: dict = {}
         for (fname, qf), members in groups.items():
-            s0 = members[0]
-            u1, u2 = self._grid(s0, n)
-            dep = self._depends(fname, s0.free)
-            QF = np.array(qf, dtype=float).reshape(-1, 1)
-            fun = _functions.function(fname)
-            if dep == (True, False):  # the relation involves the first free joint only
-                U = np.vstack([u1, np.full(n, u2[0])])
-                roots = np.repeat(np.asarray(fun(U, QF, p)).reshape(2, n, 1), n, axis=2)
-            elif dep == (False, True):
-                U = np.vstack([np.full(n, u1[0]), u2])
-                roots = np.repeat(np.asarray(fun(U, QF, p)).reshape(2, 1, n), n, axis=1)
-            else:
-                U1, U2 = np.meshgrid(u1, u2, indexing="ij")
-                U = np.vstack([U1.ravel(), U2.ravel()])
-                roots = np.asarray(fun(U, QF, p)).reshape(2, n, n)
-            k = self.joints.index(s0.solved)
-            lo, hi = self._lims[k]
-            for s in members:
-                r = np.mod(roots[s.branch] + math.pi, 2 * math.pi) - math.pi
-                r = np.where((r >= lo - 1e-9) & (r <= hi + 1e-9), np.clip(r, lo, hi), np.nan)
-                out[s.index] = r
-        return out
+            by_function.setdefault(fname, []).append((qf, members))
+        found = {}
+        for fname, glist in by_function.items():
+            cols, qfs, deps = [], [], []
+            for qf, members in glist:
+                s0 = members[0]
+                u1, u2 = self._grid(s0, n)
+                dep = self._depends(fname, s0.free)
+                if dep == (True, False):
+                    U = np.vstack([u1, np.full(n, u2[0])])
+                elif dep == (False, True):
+                    U = np.vstack([np.full(n, u1[0]), u2])
+                else:
+                    dep = (True, True)
+                    U1, U2 = np.meshgrid(u1, u2, indexing="ij")
+                    U = np.vstack([U1.ravel(), U2.ravel()])
+                cols.append(U)
+                qfs.append(np.repeat(np.array(qf, dtype=float).reshape(-1, 1), U.shape[1],
+                                     axis=1))
+                deps.append(dep)
+            roots = np.asarray(_functions.function(fname)(np.hstack(cols), np.hstack(qfs), p))
+            # one relation solves one joint: one range for all its columns
+            lo, hi = self._lims[self.joints.index(glist[0][1][0].solved)]
+            r = np.mod(roots + math.pi, 2 * math.pi) - math.pi
+            r = np.where((r >= lo - 1e-9) & (r <= hi + 1e-9), np.clip(r, lo, hi), np.nan)
+            start = 0
+            for (_, members), U, dep in zip(glist, cols, deps):
+                rg = r[:, start:start + U.shape[1]]
+                start += U.shape[1]
+                for s in members:
+                    found[s.index] = (dep, rg[s.branch] if dep != (True, True)
+                                      else rg[s.branch].reshape(n, n))
+        return [(s.index, *found[s.index]) for s in sets if s.solved is not None]
 
     def _depends(self, fname: str, free) -> tuple[bool, bool]:
         """Whether the solved relation ``fname`` involves each of the two free joints."""
-        eq = relations(self.finger)[fname]["equation"]
-        out = []
-        for j in free:
-            num = FINGERS[self.finger].joint_indices[self.joints.index(j)] + 1
-            out.append(re.search(rf"\b[cs]{num}\b", eq) is not None)
-        return tuple(out)
+        return _depends(self.finger, fname, tuple(free))
 
     def postures(self, i: int, n: int = 64) -> np.ndarray:
         """(n, n, n_joints) joint angles (rad) of set ``i`` on an n×n grid of its free joints.
@@ -256,48 +312,88 @@ class Workspace:
         return q
 
     # ---- surfaces -------------------------------------------------------------------------
-    def _coefficients(self, sets) -> dict[int, np.ndarray]:
-        """{set index: K} with K (3, 3, 3[, 3]): fingertip = sum phi(u1) phi(u2) [phi(q_a)] K."""
-        rows, spans = [], []
-        for s in sets:
-            var = [self.joints.index(j) for j in s.free]
-            if s.solved is not None:
-                var.append(self.joints.index(s.solved))
-            base = self._base_q(s)
-            combos = np.array(np.meshgrid(*([_ANGLES] * len(var)), indexing="ij")).reshape(
-                len(var), -1).T
-            Q = np.broadcast_to(base, (len(combos), self._n)).copy()
-            Q[:, var] = combos
-            spans.append((s.index, len(var), len(rows), len(combos)))
-            rows.extend(Q)
-        if not rows:
-            return {}
-        P = self._hand.fingertip(self.finger, np.array(rows))  # (M, 3), hand's frame & side
-        out = {}
-        for idx, nv, start, m in spans:
-            V = P[start:start + m].reshape((3,) * nv + (3,))
-            for axis in range(nv):  # undo the basis along each varying joint
-                V = np.moveaxis(np.tensordot(_BASIS_INV, V, axes=(1, axis)), 0, axis)
-            out[idx] = V
-        return out
+    def _coefficients(self, idx: np.ndarray, solved: bool) -> np.ndarray:
+        """K (m, 3, 3, 3[, 3]) of the sets ``idx`` (all without, or all with, a solved joint):
+        fingertip = sum phi(u1) phi(u2) [phi(q_a)] K, from one forward-kinematics batch."""
+        base, free, solved_j, _ = self._layout()
+        var = free[idx] if not solved else np.column_stack([free[idx], solved_j[idx]])
+        nv = var.shape[1]
+        combos = np.array(np.meshgrid(*([_ANGLES] * nv), indexing="ij")).reshape(nv, -1).T
+        m, c = len(idx), len(combos)
+        Q = np.repeat(base[idx][:, None, :], c, axis=1)  # (m, c, n_joints)
+        rows = np.arange(m)[:, None]
+        for k in range(nv):
+            Q[rows, np.arange(c)[None, :], var[:, k:k + 1]] = combos[None, :, k]
+        P = self._hand.fingertip(self.finger, Q.reshape(m * c, self._n))  # hand's frame & side
+        V = P.reshape((m,) + (3,) * nv + (3,))
+        for axis in range(1, nv + 1):  # undo the basis along each varying joint
+            V = np.moveaxis(np.tensordot(_BASIS_INV, V, axes=(1, axis)), 0, axis)
+        return V
 
     def _meshes(self, sets, n: int) -> dict[int, np.ndarray]:
-        K = self._coefficients(sets)
-        solved = self._solved_values(sets, n)
-        out = {}
-        for s in sets:
-            u1, u2 = self._grid(s, n)
-            p1 = np.stack([np.cos(u1), np.sin(u1), np.ones(n)], axis=1)
-            p2 = np.stack([np.cos(u2), np.sin(u2), np.ones(n)], axis=1)
-            M = np.tensordot(p1, K[s.index], axes=(1, 0))  # (n, 3, [3,] 3)
-            M = np.tensordot(p2, M, axes=(1, 1))  # (n2, n1, [3,] 3)
-            if s.solved is None:
-                out[s.index] = M.transpose(1, 0, 2)
-            else:
-                r = solved[s.index].T  # (n2, n1)
-                p3 = np.stack([np.cos(r), np.sin(r), np.ones_like(r)], axis=-1)
-                out[s.index] = (M * p3[..., None]).sum(axis=2).transpose(1, 0, 2)
-        return out
+        """{set index: (n, n, 3) mesh} in the order of ``sets``, the sets contracted together.
+
+        P[i, j] = sum_ab phi(u1_i)_a phi(u2_j)_b K'_ab(j), as two batched matrix products
+        (sum over b, then over a); K' = K for a plain set and sum_c phi(q_a(j))_c K_abc when
+        the solved joint depends on the second free joint only. Other solved sets weight the
+        (n, n, 3, 3) products over c point by point.
+        """
+        sets = list(sets)
+        out: dict = {}
+
+        def phi(u):
+            return np.stack([np.cos(u), np.sin(u), np.ones_like(u)], axis=-1)
+
+        def contract(idx, Kj):  # Kj (m, n_j, 3a, 3x) -> (m, n_i, n_j, 3)
+            m = len(idx)
+            p1 = phi(self._grids(idx, n)[0])  # (m, n, 3)
+            T = Kj.transpose(0, 2, 1, 3).reshape(m, 3, n * 3)
+            return (p1 @ T).reshape(m, n, n, 3)
+
+        plain = np.array([s.index for s in sets if s.solved is None], dtype=int)
+        if len(plain):
+            K = self._coefficients(plain, solved=False)  # (m, a, b, x)
+            m = len(plain)
+            p2 = phi(self._grids(plain, n)[1])
+            Kj = (p2 @ K.transpose(0, 2, 1, 3).reshape(m, 3, 9)).reshape(m, n, 3, 3)
+            out.update(zip(plain.tolist(), contract(plain, Kj)))
+        roots = self._solved_roots(sets, n)
+        cols = [(i, r) for i, dep, r in roots if dep == (False, True)]
+        if cols:
+            idx = np.array([i for i, _ in cols])
+            rj = np.array([r for _, r in cols])  # (m, n_j)
+            K = self._coefficients(idx, solved=True)  # (m, a, b, c, x)
+            m = len(idx)
+            p2 = phi(self._grids(idx, n)[1])
+            w = (p2[..., :, None] * phi(rj)[..., None, :]).reshape(m, n, 9)  # (b, c)
+            Kj = (w @ K.transpose(0, 2, 3, 1, 4).reshape(m, 9, 9)).reshape(m, n, 3, 3)
+            P = contract(idx, Kj)
+            # NaN where the solved joint has no root in range, whatever the BLAS does with NaN
+            P.transpose(0, 2, 1, 3)[np.isnan(rj)] = np.nan
+            out.update(zip(idx.tolist(), P))
+        full = [(i, r) for i, dep, r in roots if dep != (False, True)]
+        if full:
+            idx = np.array([i for i, _ in full])
+            R = np.empty((len(full), n, n))
+            for k, (_, r) in enumerate(full):  # (n,) along the rows, or (n, n)
+                R[k] = r[:, None] if r.ndim == 1 else r
+            K = self._coefficients(idx, solved=True)  # (m, a, b, c, x)
+            u1, u2 = self._grids(idx, n)
+            p1, p2 = phi(u1), phi(u2)
+            m = len(idx)
+            T = p2 @ K.transpose(0, 2, 1, 3, 4).reshape(m, 3, 27)  # (m, j, (a, c, x))
+            T = T.reshape(m, n, 3, 9).transpose(0, 2, 1, 3).reshape(m, 3, n * 9)
+            P = np.empty((m, n, n, 3))
+            chunk = max(1, 2**21 // (n * n * 9))  # bound the (sets, n, n, 3, 3) intermediate
+            for a in range(0, m, chunk):
+                b = min(a + chunk, m)
+                M = (p1[a:b] @ T[a:b]).reshape(b - a, n, n, 3, 3)  # (i, j, c, x)
+                r = R[a:b, :, :, None]
+                np.multiply(np.cos(r), M[:, :, :, 0], out=P[a:b])
+                P[a:b] += np.sin(r) * M[:, :, :, 1]
+                P[a:b] += M[:, :, :, 2]
+            out.update(zip(idx.tolist(), P))
+        return {s.index: out[s.index] for s in sets}
 
     def surface(self, i: int, n: int = 64) -> np.ndarray:
         """(n, n, 3) fingertip positions (mm, wrist frame) on singular set ``i``.

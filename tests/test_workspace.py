@@ -153,6 +153,34 @@ def test_surface_points_are_the_forward_kinematics_of_the_set():
                 np.testing.assert_allclose(P[ok], HAND.fingertip(finger, Q[ok]), atol=1e-9)
 
 
+@pytest.mark.parametrize("hand", [HAND, Hand(hl=170, hb=80, side="left")],
+                         ids=["right", "left-small"])
+def test_all_surfaces_at_once_are_the_forward_kinematics_of_every_set(hand):
+    """``surfaces`` contracts all sets together; each mesh must be the fingertip of the set's
+    own grid postures, point by point, with NaN exactly where the solved joint has no root."""
+    n = 8
+    fingers = FINGER_NAMES if hand is HAND else ("thumb", "ring")
+    for finger in fingers:
+        ws = hand.workspace(finger)
+        meshes = ws.surfaces(n)
+        assert list(meshes) == [s.index for s in ws.singular_sets]
+        nan_seen = 0
+        for s in ws.singular_sets:
+            Q = ws.postures(s.index, n)
+            ok = np.isfinite(Q).all(axis=-1)
+            ref = np.full((n, n, 3), np.nan)
+            if ok.any():
+                ref[ok] = hand.fingertip(finger, Q[ok])
+            P = meshes[s.index]
+            assert P.shape == (n, n, 3)
+            assert np.array_equal(np.isnan(P), np.isnan(ref)), str(s)
+            np.testing.assert_allclose(P[ok], ref[ok], rtol=0, atol=1e-12, err_msg=str(s))
+            nan_seen += int((~ok).sum())
+            if s.index % 7 == 0:  # one set alone goes through the same contraction
+                np.testing.assert_array_equal(ws.surface(s.index, n), P)
+        assert nan_seen > 0  # the NaN placement is really exercised
+
+
 # ---- (a) the envelope reaches every extreme of the reachable cloud -----------------------
 
 @pytest.mark.parametrize("finger", FINGER_NAMES)
