@@ -278,7 +278,9 @@ class Workspace:
             roots = np.asarray(_functions.function(fname)(np.hstack(cols), np.hstack(qfs), p))
             # one relation solves one joint: one range for all its columns
             lo, hi = self._lims[self.joints.index(glist[0][1][0].solved)]
-            r = np.mod(roots + math.pi, 2 * math.pi) - math.pi
+            r = roots.copy()  # NaN: no real root (np.mod is slow on NaN, so skip them)
+            fin = np.isfinite(r)
+            r[fin] = np.mod(r[fin] + math.pi, 2 * math.pi) - math.pi
             r = np.where((r >= lo - 1e-9) & (r <= hi + 1e-9), np.clip(r, lo, hi), np.nan)
             start = 0
             for (_, members), U, dep in zip(glist, cols, deps):
