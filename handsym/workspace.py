@@ -275,7 +275,10 @@ class Workspace:
                 qfs.append(np.repeat(np.array(qf, dtype=float).reshape(-1, 1), U.shape[1],
                                      axis=1))
                 deps.append(dep)
-            roots = np.asarray(_functions.function(fname)(np.hstack(cols), np.hstack(qfs), p))
+            # the hand's backend (compiled C when available): one row per grid point
+            (roots,) = _functions.evaluate(fname, np.hstack(cols).T, np.hstack(qfs).T, p,
+                                           backend=self._hand.backend)
+            roots = roots[:, :, 0].T  # (2 roots, points)
             # one relation solves one joint: one range for all its columns
             lo, hi = self._lims[self.joints.index(glist[0][1][0].solved)]
             r = roots.copy()  # NaN: no real root (np.mod is slow on NaN, so skip them)
