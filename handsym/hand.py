@@ -326,6 +326,20 @@ class Hand:
             out[finger] = T[0] if single else T
         return out
 
+    def joint_positions(self, q, frame: str = "wrist") -> dict[str, np.ndarray]:
+        """The skeleton of one posture ``q`` (25,): per finger, its distinct joint centres from
+        the base to the fingertip, ``(k, 3)`` mm (D-H frame origins; the coincident origins of
+        zero-length links, e.g. between a two-axis joint's axes, appear once)."""
+        frames = self.frames(q, frame=frame)
+        out = {}
+        for finger, T in frames.items():
+            if T.ndim != 3:
+                raise ValueError("joint_positions takes one posture, q of shape (25,)")
+            pts = T[:, :3, 3]
+            keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
+            out[finger] = pts[keep]
+        return out
+
     # ---- limits ---------------------------------------------------------------------------
     def check_limits(self, q, tol: float = 0.0) -> LimitReport:
         """Which joints of ``q`` ((25,) or (N, 25), rad) exceed which bound (beyond ``tol``)."""

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from handsym.model import FINGER_NAMES
-
 FINGER_COLOURS = {"thumb": "tab:red", "index": "tab:orange", "middle": "tab:green",
                   "ring": "tab:blue", "small": "tab:purple"}
 
@@ -22,17 +20,9 @@ def skeleton_points(hand, q, frame: str = "wrist") -> dict[str, np.ndarray]:
 
     Coincident points (zero-length D-H links) are dropped.
     """
-    frames = hand.frames(q, frame=frame)
     origin = hand.wrist_pose[:3, 3] if frame == "world" else np.zeros(3)
-    out = {}
-    for finger in FINGER_NAMES:
-        pts = [origin] + [T[:3, 3] for T in frames[finger]]
-        keep = [pts[0]]
-        for p in pts[1:]:
-            if np.linalg.norm(p - keep[-1]) > 1e-9:
-                keep.append(p)
-        out[finger] = np.array(keep)
-    return out
+    return {finger: np.vstack([origin, P])
+            for finger, P in hand.joint_positions(q, frame=frame).items()}
 
 
 def draw_hand(ax, hand, q, view: str = "dorsal", frame: str = "wrist", linewidth: float = 3.0,

@@ -323,3 +323,15 @@ def test_check_limits_reports_each_violation(hand):
     assert "index_pip_flex = 120.00 deg > upper limit 100.00 deg" in str(report)
     # computed anyway
     assert np.isfinite(hand.fingertips(q)).all()
+
+
+def test_joint_positions_are_the_skeleton(hand):
+    q = hand.random_postures(1, rng=7)[0]
+    skeleton = hand.joint_positions(q)
+    L = spec_lengths(190, 90)
+    for f, P in skeleton.items():
+        assert np.allclose(np.linalg.norm(np.diff(P, axis=0), axis=1), L[f], atol=1e-9)
+        assert np.allclose(P[-1], hand.fingertip(f, q))
+        assert np.allclose(P[0], hand.base_transform(f)[:3, 3])
+    with pytest.raises(ValueError, match="one posture"):
+        hand.joint_positions(hand.random_postures(2, rng=8))

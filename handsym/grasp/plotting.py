@@ -92,15 +92,10 @@ def draw_hand_segments(ax, hand, q, view="front", alpha=0.85):
     from handsym.model import FINGERS
 
     (i, j), _ = VIEWS[view]
-    frames = hand.frames(q, frame="world")
+    skeleton = hand.joint_positions(q, frame="world")
     bases = []
     for f in FINGER_NAMES:
-        pts = [T[:3, 3] for T in frames[f]]
-        keep = [pts[0]]
-        for p in pts[1:]:
-            if np.linalg.norm(p - keep[-1]) > 1e-9:
-                keep.append(p)
-        P = np.array(keep)
+        P = skeleton[f]
         bases.append(P[0])
         segs = FINGERS[f].segments
         for k in range(len(P) - 1):

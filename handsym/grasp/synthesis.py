@@ -120,17 +120,7 @@ def segment_names(finger: str) -> tuple[str, ...]:
 def chains(hand, q, T) -> dict[str, np.ndarray]:
     """Per finger the skeleton points base -> joints -> fingertip (k, 3) in the object frame
     (``T`` = object_T_wrist), coincident points dropped."""
-    fr = hand.frames(q)
-    out = {}
-    for f in FINGER_NAMES:
-        pts = [P[:3, 3] for P in fr[f]]
-        keep = [pts[0]]
-        for p in pts[1:]:
-            if np.linalg.norm(p - keep[-1]) > 1e-9:
-                keep.append(p)
-        P = np.array(keep)
-        out[f] = P @ T[:3, :3].T + T[:3, 3]
-    return out
+    return {f: P @ T[:3, :3].T + T[:3, 3] for f, P in hand.joint_positions(q).items()}
 
 
 def sample_chain(P, n=SAMPLES_PER_SEGMENT) -> np.ndarray:
