@@ -226,6 +226,17 @@ def _tip_contacts(hand, q, T, targets, side) -> list[Contact]:
             for f in targets]
 
 
+def _tip_grasp(hand, obj, q, T, targets, side, notes=()) -> HandGrasp:
+    """A fingertip grasp from posture ``q``: the fingers without a target are set clear of the
+    object, the fingertips' contacts recorded and the whole grasp checked (``GraspError``)."""
+    for f in FINGER_NAMES:
+        if f not in targets:
+            q = _free_posture(hand, obj, q, T, f)
+    hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)), tuple(notes))
+    check_grasp(obj, hand, hg)
+    return hg
+
+
 def _solve_tips(hand, T, targets_obj, obj=None) -> tuple[np.ndarray, dict]:
     """IK of each finger to its target (object frame); returns q and the distances left.
 
@@ -364,11 +375,7 @@ def sphere_precision(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                 f"{f} {d:.1f} mm short" for f, d in left.items())
             continue
         try:
-            for f in FINGER_NAMES:
-                if f not in targets:
-                    q = _free_posture(hand, obj, q, T, f)
-            hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)))
-            check_grasp(obj, hand, hg)
+            hg = _tip_grasp(hand, obj, q, T, targets, side)
         except GraspError as exc:
             last = str(exc)
             continue
@@ -749,13 +756,8 @@ def spread(hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             last = "fingers out of reach: " + ", ".join(f"{f} {v:.1f} mm" for f, v in short.items())
             continue
         try:
-            for f in FINGER_NAMES:
-                if f not in fingers:
-                    q = _free_posture(hand, obj, q, T, f)
-            hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)),
-                           (f"fingertips on the {part.name}; palm {d:g} mm from its centre",))
-            check_grasp(obj, hand, hg)
-            return hg
+            return _tip_grasp(hand, obj, q, T, targets, side,
+                              (f"fingertips on the {part.name}; palm {d:g} mm from its centre",))
         except GraspError as exc:
             last = str(exc)
     raise GraspError(f"no palm distance gives a grasp of the {part.name} ({last})")
@@ -787,12 +789,7 @@ def _anchored(hand, obj, R, targets, fingers, preferred, side, what,
             last = "out of reach: " + ", ".join(f"{f} {v:.1f} mm" for f, v in left.items())
             continue
         try:
-            for f in FINGER_NAMES:
-                if f not in fingers:
-                    q = _free_posture(hand, obj, q, T, f)
-            hg = HandGrasp(side, T, q, tuple(_tip_contacts(hand, q, T, targets, side)), (what,))
-            check_grasp(obj, hand, hg)
-            return hg
+            return _tip_grasp(hand, obj, q, T, targets, side, (what,))
         except GraspError as exc:
             last = str(exc)
     raise GraspError(f"no wrist placement gives the {what} ({last})"
