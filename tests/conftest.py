@@ -1,11 +1,15 @@
 """Fixtures shared by the test files.
 
 The derivation (``python -m derive``, about a minute and a half) runs once per test run, in a
-fresh process: :func:`derived` is its output, shared by every test that needs it.
+fresh process: :func:`derived` is its output, shared by every test that needs it. A grasp plan
+(a few seconds to half a minute each) is made once per test process: :func:`planned` is the
+cache the grasp test files share, and :func:`pytest_collection_modifyitems` puts every test of
+one plan in one xdist worker.
 """
 
 from __future__ import annotations
 
+import functools
 import subprocess
 import sys
 from pathlib import Path
@@ -37,6 +41,37 @@ def derived(tmp_path_factory) -> dict[str, str]:
     return _existing(out)
 
 
+@functools.cache
+def _plan(hl: float, hb: float, obj: str, task: str):
+    from handsym import Hand
+    from handsym.grasp import GraspError, load_object, plan
+
+    hand = Hand(hl=hl, hb=hb)
+    try:
+        return hand, plan(hand, load_object(obj), task, strict=False, verify=False)
+    except GraspError as exc:  # refused before any hand is tried (every grasp would tip it)
+        return hand, exc
+
+
+@pytest.fixture(scope="session")
+def planned():
+    """``planned(obj, task, hl=190, hb=90) -> (hand, plan)``: the library object's plan for
+    ``task`` by a hand of that size, ``plan(..., strict=False, verify=False)`` (a refusal is a
+    plan with ``feasible=False`` and its reason; a refusal before any hand is tried, the
+    GraspError), made once per test process. A test reading it is grouped with the plan's
+    other tests by its parameters ``obj``, ``task`` (and ``hl``) or by its mark
+    ``@pytest.mark.plan(obj, task, hl=190)``."""
+    def get(obj: str, task: str, hl: float = 190.0, hb: float = 90.0):
+        return _plan(float(hl), float(hb), obj, task)
+
+    return get
+
+
+def plan_group(obj: str, task: str, hl: float = 190.0) -> str:
+    """The xdist group of the tests of one shared plan (:func:`planned`)."""
+    return f"plan-{obj}-{task}-{float(hl):g}"
+
+
 @pytest.fixture
 def fresh_cache(tmp_path, monkeypatch):
     """An empty compiled-backend cache folder and no library loaded yet; restored afterwards."""
@@ -55,8 +90,11 @@ def pytest_collection_modifyitems(config, items):
     twice."""
     for item in items:
         params = getattr(getattr(item, "callspec", None), "params", {})
-        if "obj" in params and "task" in params:
-            group = f"plan-{params['obj']}-{params['task']}-{params.get('hl', 190.0):g}"
+        mark = item.get_closest_marker("plan")
+        if mark is not None:
+            group = plan_group(*mark.args, **mark.kwargs)
+        elif "obj" in params and "task" in params:
+            group = plan_group(params["obj"], params["task"], params.get("hl", 190.0))
         elif "finger" in params and item.module.__name__.endswith("test_workspace"):
             group = f"workspace-{params['finger']}"
         else:

@@ -378,64 +378,52 @@ PLANS = _EVERY - REFUSED[(190.0, 90.0)]
 #: the cases that plan in a few seconds (the fast tier); the rest are marked slow
 _QUICK = {("ball", "touch"), ("bottle", "move"), ("bottle", "touch"), ("door_handle", "pull"),
           ("joystick", "pull"), ("joystick", "push"), ("mug", "move")}
-
-
-@functools.cache
-def _planned(hl, hb, name, task):
-    """One plan per hand size and case per test process (strict=False: a refusal is a plan
-    that says why)."""
-    hand = HAND if (hl, hb) == (HAND.hl, HAND.hb) else Hand(hl=hl, hb=hb)
-    return hand, plan(hand, load_object(name), task, strict=False)
-
-
-#: the tests reading _planned share one xdist worker (its cache): each plan is made once
-_SHARED = pytest.mark.xdist_group("grasp-library-plans")
-CASES = [pytest.param(n, t, marks=(_SHARED,) if (n, t) in _QUICK else (_SHARED, pytest.mark.slow))
+CASES = [pytest.param(n, t, marks=() if (n, t) in _QUICK else (pytest.mark.slow,))
          for n, t in sorted(_EVERY)]
 
 
-@pytest.mark.parametrize("name,task", CASES)
-def test_every_library_grasp(name, task):
+@pytest.mark.parametrize("obj,task", CASES)
+def test_every_library_grasp(planned, obj, task):
     """HL 190, HB 90: every case in PLANS plans and passes every check (geometry re-measured
-    here); the others are refusals with a countable reason and measured checks."""
+    here); the others are refusals with a countable reason and measured checks. (The plans,
+    ``strict=False``, are shared with test_grasp_holding: tests/conftest.py ``planned``.)"""
     from handsym.grasp.checks import REASONS
 
-    hand, p = _planned(190.0, 90.0, name, task)
-    if (name, task) not in PLANS:
+    hand, p = planned(obj, task)
+    if (obj, task) not in PLANS:
         assert not p.feasible and p.reason in REASONS and "verdict:" in p.explanation
         return
     assert p.feasible, p.explanation.splitlines()[-1]
     assert p.action and p.fingers and p.explanation.count("\n") >= 5
     assert "checks: " in p.explanation
-    _check_plan_geometry(p, load_object(name), hand)
+    _check_plan_geometry(p, load_object(obj), hand)
 
 
-@_SHARED
 @pytest.mark.slow
-@pytest.mark.parametrize("hl,hb", [s for s in SIZES if s != (190.0, 90.0)])
-def test_hand_sizes_give_plans_or_countable_verdicts(hl, hb):
+@pytest.mark.parametrize("hl,hb,obj,task", [(hl, hb, n, t) for hl, hb in SIZES
+                                            if (hl, hb) != (190.0, 90.0) for n, t in
+                                            sorted(_EVERY)])
+def test_hand_sizes_give_plans_or_countable_verdicts(planned, hl, hb, obj, task):
     """Every library case for the small and the large hand: a plan that passes every check
     (the geometry re-measured), or a verdict (``feasible=False``) whose reason is one of the
     codes a study can count; which is which is stated in REFUSED."""
     from handsym.grasp.checks import REASONS
 
-    refused = set()
-    for name, task in sorted(_EVERY):
-        hand, p = _planned(hl, hb, name, task)
-        if p.feasible:
-            _check_plan_geometry(p, load_object(name), hand)
-        else:
-            assert p.reason in REASONS and p.q is None and "verdict:" in p.explanation
-            refused.add((name, task))
-    assert refused == REFUSED[(hl, hb)]
+    hand, p = planned(obj, task, hl, hb)
+    assert p.feasible == ((obj, task) not in REFUSED[(hl, hb)]), \
+        p.explanation.splitlines()[-1]
+    if p.feasible:
+        _check_plan_geometry(p, load_object(obj), hand)
+    else:
+        assert p.reason in REASONS and p.q is None and "verdict:" in p.explanation
 
 
-@_SHARED
 @pytest.mark.slow
-def test_a_refusal_shows_its_measured_checks():
+@pytest.mark.plan("key", "turn")
+def test_a_refusal_shows_its_measured_checks(planned):
     """A refused plan lists its nearest grasp's checks with their values, the failing ones
     among them (the key's lateral pinch at HL 190: the thumb's pad cannot reach the bow)."""
-    _, p = _planned(190.0, 90.0, "key", "turn")
+    _, p = planned("key", "turn")
     assert not p.feasible
     names = {c.name for c in p.checks}
     assert {"penetration", "finger-finger", "contacts", "joint limits"} <= names
@@ -444,12 +432,12 @@ def test_a_refusal_shows_its_measured_checks():
     assert p.to_dict()["checks"] and p.to_dict()["feasible"] is False
 
 
-@_SHARED
 @pytest.mark.slow
-def test_two_hands_oppose_each_other():
+@pytest.mark.plan("basketball", "hold")
+def test_two_hands_oppose_each_other(planned):
     """The basketball between two hands: per hand no thumb opposition is asked; the hands'
     mean contact normals are at least 60° apart (measured here from the contacts)."""
-    _, p = _planned(190.0, 90.0, "basketball", "hold")
+    _, p = planned("basketball", "hold")
     assert p.feasible and p.hands == 2
     both = [c for c in p.checks if c.name == "opposition"]
     assert len(both) == 1 and both[0].side == "both" and both[0].ok
@@ -458,15 +446,15 @@ def test_two_hands_oppose_each_other():
     assert ang == pytest.approx(both[0].value, abs=1e-6) and ang >= 60.0
 
 
-@_SHARED
 @pytest.mark.slow
-def test_mug_handle_takes_the_fingers_that_fit():
+@pytest.mark.plan("mug", "drink")
+def test_mug_handle_takes_the_fingers_that_fit(planned):
     """HL 190: the mug's hook passes the fingers that fit its 44 × 22 mm opening and curls the
     others outside it; every finger through it crosses the opening (independent test)."""
     from handsym.grasp.methods.hook import _in_opening
     from handsym.grasp.synthesis.geometry import chains, phalanges, sample_chain
 
-    hand, p = _planned(190.0, 90.0, "mug", "drink")
+    hand, p = planned("mug", "drink")
     assert p.feasible and p.part == "handle"
     obj = load_object("mug")
     shape = obj.parts["handle"].shape

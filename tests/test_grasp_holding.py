@@ -4,18 +4,15 @@ held in MuJoCo under the task's load and the six hand-frame directions (issue 13
 A plan the planner refuses (GraspError, its own verdict) is skipped; a plan that does not hold
 today is an expected failure (strict: if it starts to hold, the list must be updated) with its
 measured drift as the reason (benchmarks/holding_table.py, docs/holding.md). Plans are made
-once per process (:func:`cached_plan`).
+once per process, shared with test_grasp (:func:`cached_plan`).
 """
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
-from handsym import Hand
-from handsym.grasp import GraspError, load_library, plan
+from handsym.grasp import GraspError, load_library
 from handsym.grasp.physics import simulate
 
 LIBRARY = load_library()
@@ -52,18 +49,14 @@ NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the pa
 }
 
 
-@functools.cache
-def _plan_or_refusal(hl, hb, obj, task):
-    try:
-        return plan(Hand(hl, hb), LIBRARY[obj], task, verify=False)
-    except GraspError as exc:  # the planner's verdict: no grasp to judge
-        return exc
-
-
-def cached_plan(hl, hb, obj, task):
-    p = _plan_or_refusal(hl, hb, obj, task)
+def cached_plan(planned, hl, hb, obj, task):
+    """The shared plan (tests/conftest.py ``planned``: made once per process, with
+    test_grasp's); a refusal, the planner's verdict, leaves no grasp to judge: skipped."""
+    _, p = planned(obj, task, hl, hb)
     if isinstance(p, GraspError):
         pytest.skip(f"the planner refuses: {str(p).splitlines()[0][:120]}")
+    if not p.feasible:
+        pytest.skip(f"the planner refuses: {p.explanation.splitlines()[-1][:120]}")
     return p
 
 
@@ -81,8 +74,8 @@ def _closure_cases():
 
 
 @pytest.mark.parametrize("hl, hb, obj, task", list(_closure_cases()))
-def test_force_closure_where_the_grasp_type_implies_it(hl, hb, obj, task):
-    p = cached_plan(hl, hb, obj, task)
+def test_force_closure_where_the_grasp_type_implies_it(planned, hl, hb, obj, task):
+    p = cached_plan(planned, hl, hb, obj, task)
     q = p.quality
     if implies_closure(p):
         assert q.force_closure and q.epsilon > 0, q
@@ -91,10 +84,11 @@ def test_force_closure_where_the_grasp_type_implies_it(hl, hb, obj, task):
         assert not q.force_closure
 
 
-def test_contact_normals_point_into_the_object():
+@pytest.mark.plan("joystick", "pull")
+def test_contact_normals_point_into_the_object(planned):
     from handsym.grasp.assess import contact_set
 
-    p = cached_plan(190.0, 90.0, "joystick", "pull")
+    p = cached_plan(planned, 190.0, 90.0, "joystick", "pull")
     cs = contact_set(p)
     obj = p.grasp_object
     local = cs.points - obj.initial_position
@@ -107,11 +101,12 @@ def test_contact_normals_point_into_the_object():
     assert palm and np.abs(obj.signed_distance(local[palm])).max() < 1e-3
 
 
-def test_removing_a_finger_weakens_or_opens_a_plan():
+@pytest.mark.plan("joystick", "pull")
+def test_removing_a_finger_weakens_or_opens_a_plan(planned):
     from handsym.grasp.assess import contact_set
     from handsym.grasp.quality import grasp_quality
 
-    p = cached_plan(190.0, 90.0, "joystick", "pull")
+    p = cached_plan(planned, 190.0, 90.0, "joystick", "pull")
     cs = contact_set(p)
     full = grasp_quality(cs.points, cs.normals, mu=0.5, center=cs.center)
     assert full.force_closure
@@ -126,9 +121,10 @@ def test_removing_a_finger_weakens_or_opens_a_plan():
                              center=cs.center).force_closure
 
 
-def test_the_door_handle_hook_holds_its_pull():
+@pytest.mark.plan("door_handle", "pull")
+def test_the_door_handle_hook_holds_its_pull(planned):
     # fast tier: the task's own load, which decides a pull (0.3 s of CPU)
-    r = simulate(cached_plan(190.0, 90.0, "door_handle", "pull"), directions=("task",))
+    r = simulate(cached_plan(planned, 190.0, 90.0, "door_handle", "pull"), directions=("task",))
     assert r.held and r.runs[0].drift_mm < 2.0, str(r)
 
 
@@ -142,16 +138,17 @@ def _held_cases(sizes):
 
 
 @pytest.mark.parametrize("hl, hb, obj, task", list(_held_cases(SIZES)))
-def test_plans_hold_in_mujoco(hl, hb, obj, task):
-    r = simulate(cached_plan(hl, hb, obj, task), verdict_only=True)
+def test_plans_hold_in_mujoco(planned, hl, hb, obj, task):
+    r = simulate(cached_plan(planned, hl, hb, obj, task), verdict_only=True)
     assert r.held, str(r)
 
 
-def test_the_planner_prefers_a_grasp_that_holds():
+@pytest.mark.plan("bottle", "move")
+def test_the_planner_prefers_a_grasp_that_holds(planned):
     from handsym.grasp.assess import prefer_holding
 
-    drops = cached_plan(190.0, 90.0, "bottle", "move")
-    holds = cached_plan(190.0, 90.0, "joystick", "pull")
+    drops = cached_plan(planned, 190.0, 90.0, "bottle", "move")
+    holds = cached_plan(planned, 190.0, 90.0, "joystick", "pull")
     chosen = prefer_holding(drops, lambda: [drops, holds])
     assert chosen.verified and chosen.object == "joystick"
     assert "'move' drops the object" in chosen.explanation.splitlines()[-1]
@@ -159,3 +156,4 @@ def test_the_planner_prefers_a_grasp_that_holds():
     assert kept.verified is False and kept.object == "bottle"
     assert kept.explanation.splitlines()[-1].startswith("ranking: no alternative grasp holds")
     assert prefer_holding(holds, lambda: pytest.fail("alternatives made for a plan that holds"))
+
