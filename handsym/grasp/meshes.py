@@ -116,7 +116,11 @@ class MeshSolid(Primitive):
 
         count = int(min(400_000, max(20_000, self.surface.area / SAMPLE_SPACING ** 2)))
         pts, faces = sample_surface(self.surface, count, seed=0)
-        return cKDTree(pts), pts, self.surface.face_normals[faces]
+        # the same exact nearest neighbours; splitting at the cells' midpoints (not medians)
+        # with uncompacted cells answers the synthesis's queries (many points tens of mm off
+        # the surface) about 1.5-2x faster
+        tree = cKDTree(pts, balanced_tree=False, compact_nodes=False)
+        return tree, pts, self.surface.face_normals[faces]
 
     def _local_sdf(self, p, exact_sign: bool = True, bound: float = np.inf,
                    chain: bool = False):
