@@ -637,8 +637,9 @@ def test_hook_needs_a_handle(tmp_path):
 
 
 @pytest.mark.slow
-def test_two_hands_exactly_when_D_exceeds_HL():
-    bb = plan(HAND, "basketball", "hold", strict=False)
+@pytest.mark.plan("basketball", "hold")
+def test_two_hands_exactly_when_D_exceeds_HL(planned):
+    _, bb = planned("basketball", "hold")
     assert bb.hands == 2
     assert "D = 240 mm > HL = 190 mm" in bb.explanation
     assert plan(HAND, "ball", "touch").hands == 1
