@@ -212,6 +212,36 @@ def test_a_mesh_part_is_collided_as_convex_pieces_not_its_hull(tmp_path, monkeyp
     assert list(tmp_path.glob("convex/*.npz"))
 
 
+def test_one_process_decomposes_a_mesh_the_others_read_its_file(tmp_path, monkeypatch):
+    """Two processes (here: this test and a thread) needing the same decomposition on a cold
+    cache: one holds the key's lock and decomposes, the other waits and reads its file."""
+    import threading
+    import time
+
+    import trimesh
+
+    coacd = pytest.importorskip("coacd")
+    from handsym.backend_cache import key_lock
+    from handsym.grasp import mjscene
+
+    monkeypatch.setenv("HANDSYM_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(coacd, "run_coacd", lambda *a, **k: pytest.fail("decomposed again"))
+    box = trimesh.creation.box((10.0, 20.0, 30.0))
+    key = mjscene._decomposition_key(box.vertices, box.faces)
+    folder = tmp_path / "convex"
+    folder.mkdir()
+    made = np.arange(12.0).reshape(4, 3)  # the other process's pieces
+    got = []
+    with key_lock(folder, "convex", key):  # the other process is decomposing
+        waiter = threading.Thread(target=lambda: got.append(mjscene.convex_pieces(box)))
+        waiter.start()
+        time.sleep(0.5)  # the waiter has found no file and waits for the lock
+        assert not got
+        np.savez(folder / f"{key}.npz", **{"0": made})
+    waiter.join(30)
+    assert len(got) == 1 and len(got[0]) == 1 and np.array_equal(got[0][0], made)
+
+
 def test_the_palm_pad_spheres_touch_the_palmar_face_from_inside():
     from scipy.spatial import ConvexHull
 

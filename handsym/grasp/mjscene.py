@@ -9,6 +9,7 @@ A mesh part is collided as convex pieces (:func:`convex_pieces`, CoACD), not as 
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
 from typing import TYPE_CHECKING
 
@@ -80,6 +81,15 @@ DECOMPOSITION_THRESHOLD = 0.1
 DECOMPOSITION_MAX_PIECES = 16
 
 
+def _decomposition_key(V, F) -> str:
+    """The cache key of a decomposition: the mesh's content and the decomposition's options."""
+    import hashlib
+
+    return hashlib.sha256(np.asarray(V, dtype=float).tobytes()
+                          + np.asarray(F, dtype=np.int64).tobytes() + repr(
+        (DECOMPOSITION_THRESHOLD, DECOMPOSITION_MAX_PIECES)).encode()).hexdigest()[:24]
+
+
 def convex_pieces(mesh) -> list[np.ndarray]:
     """The vertices (n, 3) mm of convex pieces whose union is ``mesh`` (a trimesh): MuJoCo
     collides a mesh geom as its convex hull, which closes a mug's handle hole. CoACD's
@@ -87,35 +97,47 @@ def convex_pieces(mesh) -> list[np.ndarray]:
     meshes with collision-aware concavity and tree search", SIGGRAPH 2022), kept on disk by the
     mesh's content (a mug takes about 20 s once); without coacd installed, the hull (one piece).
     """
-    import hashlib
-
     V = np.asarray(mesh.vertices, dtype=float)
     F = np.asarray(mesh.faces, dtype=np.int64)
     try:
         import coacd
     except ImportError:
         return [V]
-    from handsym.backend_cache import cache_dir
+    from handsym.backend_cache import cache_dir, key_lock
 
-    key = hashlib.sha256(V.tobytes() + F.tobytes() + repr(
-        (DECOMPOSITION_THRESHOLD, DECOMPOSITION_MAX_PIECES)).encode()).hexdigest()[:24]
+    key = _decomposition_key(V, F)
     path = cache_dir() / "convex" / f"{key}.npz"
-    try:
-        with np.load(path) as z:
-            return [z[k] for k in sorted(z.files, key=int)]
-    except (OSError, ValueError, KeyError):
-        pass
-    coacd.set_log_level("error")
-    parts = coacd.run_coacd(coacd.Mesh(V, F), threshold=DECOMPOSITION_THRESHOLD,
-                            max_convex_hull=DECOMPOSITION_MAX_PIECES, seed=0)
-    pieces = [np.asarray(v, dtype=float) for v, _ in parts]
+
+    def stored():
+        try:
+            with np.load(path) as z:
+                return [z[k] for k in sorted(z.files, key=int)]
+        except (OSError, ValueError, KeyError):
+            return None
+
+    pieces = stored()
+    if pieces is not None:
+        return pieces
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez(tmp, **{str(i): p for i, p in enumerate(pieces)})
-        tmp.replace(path)
-    except OSError:  # a read-only cache: decompose again next time
+    except OSError:  # a read-only cache: no lock, decompose here
         pass
+    # one process decomposes (tens of seconds), the others wait for its file: the test
+    # workers and a population study's workers start together on a cold cache
+    with key_lock(path.parent, "convex", key):
+        pieces = stored()
+        if pieces is not None:
+            return pieces
+        coacd.set_log_level("error")
+        parts = coacd.run_coacd(coacd.Mesh(V, F), threshold=DECOMPOSITION_THRESHOLD,
+                                max_convex_hull=DECOMPOSITION_MAX_PIECES, seed=0)
+        pieces = [np.asarray(v, dtype=float) for v, _ in parts]
+        try:
+            tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+            np.savez(tmp, **{str(i): p for i, p in enumerate(pieces)})
+            tmp.replace(path)
+        except OSError:  # a read-only cache: decompose again next time
+            pass
     return pieces
 
 
