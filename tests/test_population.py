@@ -299,9 +299,10 @@ def test_grasp_outcome_and_reasons(monkeypatch):
 
 @pytest.mark.slow  # the planner takes seconds per hand
 def test_accommodation_study_on_three_hands():
+    # the bottle moved: a second a hand, and its verdicts reach the statics and the physics
     hands = pd.DataFrame({"hand": [0, 1, 2], "hl": [165.0, 190.0, 215.0],
                           "hb": [72.0, 90.0, 98.0], "group": ["female", "all", "male"]})
-    r = run(Accommodation("mug", "drink"), hands, workers=0, progress=False)
+    r = run(Accommodation("bottle", "move"), hands, workers=0, progress=False)
     assert list(r.columns) == ["hand", "hl", "hb", "group", "supported", "ok", "reason",
                                "detail"]
     a = accommodation(r)
@@ -360,7 +361,9 @@ def test_workspace_volume_study():
 @pytest.mark.slow
 def test_default_local_cluster_of_processes_gives_the_serial_results():
     hands = _hands(4)
-    study = Accommodation("mug", "drink")
+    # the bottle moved: a second a hand (the mug's drink takes five), and today its verdicts
+    # differ between the hands (too weak; drops the object in MuJoCo)
+    study = Accommodation("bottle", "move")
     serial = run(study, hands, workers=0, progress=False)
     pd.testing.assert_frame_equal(run(study, hands, workers=2, chunk_size=1, progress=False),
                                   serial)
