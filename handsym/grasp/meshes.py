@@ -155,6 +155,27 @@ class MeshSolid(Primitive):
             inside[test] = self.surface.contains(flat[test])
         return np.where(inside, -d, d).reshape(np.shape(p)[:-1])
 
+    def signed_distance(self, p, bound: float = np.inf) -> np.ndarray:
+        """Signed distance (mm) of points (..., 3) from the surface, negative inside; points
+        farther than ``bound`` (at least 3 mm) from the surface get ±``bound`` (a far query
+        visits much of the k-d tree: a hand's samples cost seven times more unbounded)."""
+        return self._local_sdf(self._to_local(p), bound=bound)
+
+    def surface_normals(self, p, near: float = 3.0):
+        """Outward unit normals (..., 3) at points ``p`` (..., 3) near the surface (object
+        frame, mm): the face normal of the nearest surface sample, which is the gradient of
+        :meth:`_local_sdf` within ``near`` mm of that sample (its distance is measured along
+        that normal there). One k-d tree query and no ray test: the finite differences of
+        the signed distance cost six ray tests a point. NaN rows for points farther than
+        ``near`` from every sample (the caller differentiates those)."""
+        tree, _, normals = self._samples
+        flat = self._to_local(p).reshape(-1, 3)
+        dist, k = tree.query(flat, distance_upper_bound=near)
+        far = ~np.isfinite(dist)
+        out = normals[np.where(far, 0, k)] @ self.rotation.T
+        out[far] = np.nan
+        return out.reshape(np.shape(p))
+
     @property
     def volume(self):
         return float(self.surface.volume)
