@@ -262,13 +262,17 @@ def joint_torques(contacts: ContactSet, forces, hands, hand_grasps) -> tuple:
         if mine:
             frames = hand.with_wrist_pose(hg.world_T_wrist).frames(hg.q, frame="world")
             sign = -1.0 if hand.side == "left" else 1.0  # mirrored frames turn about -z
-            for c in mine:
-                finger = contacts.fingers[c]
-                chain = FINGERS[finger]
-                n = [r.a for r in chain.dh].index(contacts.segments[c]) + 1
-                T = frames[finger][:n]  # the frames whose z axes move the segment
-                m = np.cross(contacts.points[c] - T[:, :3, 3], F_all[c])
+            for finger in dict.fromkeys(contacts.fingers[c] for c in mine):
+                cs = [c for c in mine if contacts.fingers[c] == finger]
+                segs = [r.a for r in FINGERS[finger].dh]
+                T = frames[finger][:len(segs)]  # frame i's z axis turns joint i
+                # the frames whose z axes move each contact's segment: the first n of them
+                n = np.array([segs.index(contacts.segments[c]) + 1 for c in cs])
+                moves = np.arange(len(segs))[None, :] < n[:, None]  # (contacts, joints)
+                arm = contacts.points[cs][:, None, :] - T[None, :, :3, 3]
+                m = np.cross(arm, F_all[cs][:, None, :])  # (contacts, joints, 3)
+                t = np.einsum("jd,cjd->cj", T[:, :3, 2], m)
                 start = _OFFSETS[FINGER_NAMES.index(finger)]
-                tau[start:start + n] += sign * np.einsum("ij,ij->i", T[:, :3, 2], m)
+                tau[start:start + len(segs)] += sign * (t * moves).sum(axis=0)
         out.append(tau)
     return tuple(out)
