@@ -35,8 +35,7 @@ SIZES = [(190.0, 90.0), (165.0, 75.0), (215.0, 100.0)]
 NOT_CLOSED = {"TO", "PL", "PI"}
 #: force closure implied but not reached by today's plans (measured; see docs/holding.md)
 OPEN_TODAY: set = {  # planned since issue 12's planner (branch reach), not closed yet
-    (190.0, "basketball", "hold"), (215.0, "basketball", "hold"), (190.0, "mug", "move"),
-    (165.0, "mug_mesh", "move"), (190.0, "mug_mesh", "move")}
+    (190.0, "mug", "move"), (165.0, "mug_mesh", "move"), (190.0, "mug_mesh", "move")}
 #: what does not hold today, with its measured worst drift (benchmarks/holding_table.py)
 NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the palm (docs/holding.md)
     (165.0, "bottle", "move"): "squeezed out of the open side of the wrap: 113 mm under its "
@@ -45,9 +44,14 @@ NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the pa
     (215.0, "bottle", "move"): "squeezed out of the open side of the wrap: 106 mm under -y",
     # planned since issue 12's planner (branch reach: the curled spread, the hook with the
     # fingers that fit, the wrap clear of the table); not held in MuJoCo yet
+    # the two hands' fingertips only (no palm): closed, the task's weight held within 1-3 mm,
+    # but along the hands' line and across the fingers 5-8 mm, and out across the fingers
+    **{(hl, "basketball", "hold"): f"fingertips only: {why}" for hl, why in (
+        (165.0, "6.1 mm 5.7° under +x, out under -x"), (190.0, "6-6.4 mm under four "
+                                                               "directions, out under -x"),
+        (215.0, "out under -x and -y"))},
     **{(hl, o, t): "planned since issue 12's planner; not held yet" for hl, o, t in (
-        (165.0, "basketball", "hold"), (190.0, "basketball", "hold"),
-        (215.0, "basketball", "hold"), (190.0, "mug", "drink"), (190.0, "mug", "move"),
+        (190.0, "mug", "drink"), (190.0, "mug", "move"),
         (215.0, "mug", "move"), (165.0, "mug_mesh", "move"), (190.0, "mug_mesh", "move"))},
 }
 

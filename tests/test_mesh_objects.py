@@ -165,6 +165,35 @@ def test_distances_to_a_mesh_agree_with_trimeshs_exact_signed_distance():
         np.testing.assert_allclose(got, exact, atol=0.1)
 
 
+def test_contact_normals_on_a_mesh_are_its_faces_and_the_distances_gradient():
+    """assess.inward_normals on a mesh takes the nearest surface sample's face normal (one k-d
+    query): at 80 surface points it equals the signed distance's central differences (the
+    path every other object takes) but at kinks, and is minus trimesh's face normal there (or a
+    neighbouring face's); 10 mm off the surface, where no sample is near, the differences
+    are used."""
+    from handsym.grasp.assess import inward_normals
+
+    obj = load_object("mug_mesh")
+    mesh = obj.parts["mug"].shape.surface
+    pts, faces = trimesh.sample.sample_surface(mesh, 80, seed=3)
+    got = inward_normals(obj, pts)
+    # the sampled face's, or where the nearest sample lies across an edge, its neighbour's:
+    # one step of the mug's 96-gon (3.75°) or of its handle's 24-gon (15°)
+    ang = np.degrees(np.arccos(np.clip(np.sum(got * -mesh.face_normals[faces], axis=1), -1, 1)))
+    assert ang.max() <= 15.0 + 1e-3 and (ang < 1e-3).mean() >= 0.9, np.sort(ang)[-5:]
+
+    class OnlyDistance:  # no parts: the differences of the signed distance
+        signed_distance = staticmethod(obj.signed_distance)
+
+    # the differences agree but where the nearest sample changes within their 1e-4 mm step
+    # (a kink of the distance: there they blend two faces' normals, not a face's)
+    same = np.abs(got - inward_normals(OnlyDistance(), pts)).max(axis=1) < 1e-6
+    assert same.mean() >= 0.95, same.mean()
+    off = pts[:5] + 10.0 * mesh.face_normals[faces[:5]]
+    np.testing.assert_allclose(inward_normals(obj, off), inward_normals(OnlyDistance(), off),
+                               atol=1e-6)
+
+
 def test_inset_is_accepted_and_sizes_have_no_silent_defaults(tmp_path):
     """Issue 11 point 5: the documented hook option `inset` is read; a primitive without its
     size is an error (no silent 1.0 mm), in Python and in an object file."""

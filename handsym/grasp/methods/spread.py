@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,6 +28,10 @@ if TYPE_CHECKING:
 
 __all__ = ["spread", "METHOD"]
 
+#: mm: a grasp whose fingertip contacts' centroid lies farther than this from the part's
+#: centroid across the fingers (the wrist's x) is tried once more with the palm moved by it
+RECENTRE_MM = 5.0
+
 
 def _palm_blocked(obj, hand, T) -> bool:
     """Is the palm (or a metacarpal in it) in the object or under its support at wrist pose
@@ -44,6 +49,42 @@ def _palm_blocked(obj, hand, T) -> bool:
 
 
 def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """Fingertips on the surface around the part, the palm facing it (precision handling):
+    :func:`_spread`, then once more with the palm moved across the fingers by the offset of
+    the fingertip contacts' centroid from the part's centroid when it exceeds
+    :data:`RECENTRE_MM` (the fingers curl and fan unevenly: a two-hand hold of the
+    basketball had all eight contacts on one side of the ball, 28 mm off, and the squeeze
+    pushed the ball out of the other side); the recentred grasp if it is nearer centred with
+    every digit still touching."""
+    hg = _spread(hand, obj, spec, part, fingers, side)
+    off = _off_centre(hg, part, fingers)
+    if abs(off[0]) <= RECENTRE_MM:
+        return hg
+    try:
+        again = _spread(hand, obj, spec, part, fingers, side, shift=off[1] + off[0])
+    except GraspError:
+        return hg
+    if abs(_off_centre(again, part, fingers)[0]) >= abs(off[0]) or \
+            {c.finger for c in hg.contacts} - {c.finger for c in again.contacts}:
+        return hg  # no nearer centred, or a digit (the thumb) lost
+    return replace(again, notes=again.notes + (
+        f"palm moved {off[0]:+.0f} mm across the fingers: their contacts centred on the "
+        f"{part.name}",))
+
+
+def _off_centre(hg, part, fingers) -> tuple[float, float]:
+    """(offset, placed) mm along the wrist's x (across the fingers): of the fingertip contacts'
+    centroid (not the thumb's) from the part's centroid, and of the part's centroid from the
+    wrist's origin (the placement :func:`_spread` searched from)."""
+    R, t = hg.world_T_wrist[:3, :3], hg.world_T_wrist[:3, 3]
+    C = part.shape.centroid
+    P = [c.achieved for c in hg.contacts if c.finger != "thumb"]
+    if not P:
+        return 0.0, float(R[:, 0] @ (C - t))
+    return float(R[:, 0] @ (np.mean(P, axis=0) - C)), float(R[:, 0] @ (C - t))
+
+
+def _spread(hand: Hand, obj, spec, part, fingers, side="right", shift=None) -> HandGrasp:
     """Fingertips on the surface around the part, the palm facing it (precision handling).
 
     The palm faces the grasp point ``X(u, v)`` with the part's centroid under the centroid
@@ -51,6 +92,8 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     ``palm_distance``) until every finger, curled from open until its body meets the part
     (:func:`~handsym.grasp.synthesis.curl.curl_onto`), touches it with its distal pad's
     palmar side, clear of the fingers placed before it, without any segment entering it.
+    ``shift`` (mm): the wrist's x the part's centroid is placed under (default the cupped
+    fingertips' centroid).
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
@@ -58,6 +101,8 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     tips = cupped_tips(hand)
     sel = [FINGER_NAMES.index(f) for f in fingers]
     cx, cy = tips[sel, 0].mean(), tips[sel, 1].mean()
+    if shift is not None:  # the part's centroid at this x of the wrist frame (recentring)
+        cx = shift
     d0 = spec.options.get("palm_distance", 60.0)
     last, seen, thumbless = None, None, None
     cands = sorted(((d, dx, dy) for d in np.arange(0.0, 161.0, 10.0)
