@@ -137,7 +137,10 @@ def test_coupled_roots_batch_is_one_by_one(hand, finger):
     found = 0
     for t, sols in zip(T, many):
         one = coupled_closed_form(hand, finger, t)
-        assert np.array_equal(sols, one)
+        # the same roots; the vectorised and the one-point evaluation may differ in the last bit
+        # (a few 1e-16 rad seen on one machine, none on another)
+        assert sols.shape == one.shape
+        np.testing.assert_allclose(sols, one, rtol=0, atol=1e-12)
         for q in sols:
             assert _fk_distance(hand, finger, q, t) < 1e-6
             found += 1
