@@ -14,7 +14,6 @@ grasp point); a push presses the object into the palm (+z).
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,9 +25,7 @@ from handsym.grasp.quality import (
     skin_friction,
 )
 from handsym.grasp.statics import GRAVITY_MM, ContactSet, Statics, solve_forces
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
+from handsym.hand import Hand
 
 __all__ = ["inward_normals", "world_T_object", "contact_set", "load_direction", "friction",
            "quality", "pulled", "one_way", "load_point", "statics", "TOUCH", "PALM_CONTACT_GAP",

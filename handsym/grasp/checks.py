@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -52,9 +51,7 @@ from handsym.grasp.synthesis.body import (
     self_limit,
 )
 from handsym.grasp.synthesis.checks import CONTACT_TOL
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
+from handsym.hand import Hand
 
 __all__ = ["Check", "REASONS", "OPPOSITION_DEG", "check_grasp_body", "hands_opposition",
            "failed"]

@@ -12,17 +12,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from handsym import functions, lsq
 from handsym.cache import ModelCache
+from handsym.hand import Hand
 from handsym.model import FINGERS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["FingerSolution", "cloud", "nearest_sampled", "pad_point", "point_function",
            "solve_lsq", "solve_pad", "pad_pose_function", "solve_finger", "finger_reach",

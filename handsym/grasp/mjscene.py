@@ -10,14 +10,11 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from handsym.hand import Hand
 from handsym.model import JOINTS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["TIMESTEP", "KP", "KV", "ARMATURE", "DAMPING", "CONE", "IMPRATIO", "CONDIM",
            "TORSION", "SOLIMP", "SOLREF", "PALM_PAD_SPACING", "PALM_PAD_RADIUS",

@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,10 +26,8 @@ from handsym.grasp.rules import (
 from handsym.grasp.sites import find_grasp
 from handsym.grasp.stability import TippingCheck, tipping_check
 from handsym.grasp.synthesis import Contact, GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["Plan", "other_hand", "OPPOSITION", "plan"]
 
@@ -137,8 +134,6 @@ class Plan:
 
 def other_hand(hand: Hand):
     """The same hand model (limits and all) on the other side: the mirror image."""
-    from handsym.hand import Hand
-
     other = "left" if hand.side == "right" else "right"
     return Hand.from_model(replace(hand.model, side=other))
 

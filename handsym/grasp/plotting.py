@@ -16,16 +16,12 @@ of mass through their centroid, raised 20 deg), ``"front"`` along +y, ``"side"``
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.figures import finish, pyplot
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
 from handsym.plotting import FINGER_COLOURS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["VIEWS", "PALM_COLOUR", "OBJECT_COLOUR", "draw_scene", "legend_handles", "plot_plan",
            "plot_body"]

@@ -16,12 +16,10 @@ that stays clear of itself and of the table wins.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from handsym.hand import Hand
+from handsym.hand import Hand
 
 __all__ = ["candidate_specs", "score", "MAX_SITES"]
 

@@ -19,16 +19,13 @@ frames (each joint's axis and origin) and the point.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import linprog
 
 from handsym.grasp.quality import CONE_EDGES, cone_edges
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["GRAVITY_MM", "FINGER_FORCE_LIMITS", "point_jacobian", "ContactSet", "Statics",
            "contact_wrench_matrix", "solve_forces", "normal_forces", "internal_forces",

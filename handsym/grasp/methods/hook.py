@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,10 +18,8 @@ from handsym.grasp.synthesis.fingers import (
 )
 from handsym.grasp.synthesis.geometry import chains, phalanges, pose, q_with, sample_chain
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["hook", "METHOD"]
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,10 +25,8 @@ from handsym.grasp.synthesis.fingers import clear_solution, free_posture, palmar
 from handsym.grasp.synthesis.geometry import chains, pose, q_with, segment_names, segment_point
 from handsym.grasp.synthesis.reach import maybe_reachable, opposition_hint
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES, FINGERS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["lateral_pinch", "METHOD"]
 

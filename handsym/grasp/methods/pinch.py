@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.grasp.methods.base import GraspMethod
 from handsym.grasp.synthesis.fingers import anchored
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
+from handsym.hand import Hand
 
 __all__ = ["pinch", "METHOD"]
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,9 +13,7 @@ from handsym.grasp.synthesis.fingers import solve_tips, tip_grasp
 from handsym.grasp.synthesis.geometry import palm_normal, pose, rotation
 from handsym.grasp.synthesis.reach import maybe_reachable, opposition_hint, reach_depth
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
+from handsym.hand import Hand
 
 __all__ = ["THESIS_BALL_INDEX", "sphere_precision", "METHOD"]
 

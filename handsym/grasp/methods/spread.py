@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.grasp.methods.base import GraspMethod
@@ -20,10 +18,8 @@ from handsym.grasp.synthesis.fingers import cupped_tips, free_posture, tip_grasp
 from handsym.grasp.synthesis.geometry import palm_normal, pose, rotation
 from handsym.grasp.synthesis.reach import near_surface, workspace_cloud
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["spread", "METHOD"]
 

@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from handsym.grasp.methods.base import GraspMethod
 from handsym.grasp.synthesis.fingers import anchored, cupped_tips
 from handsym.grasp.synthesis.geometry import palm_normal, rotation
 from handsym.grasp.synthesis.types import HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["touch", "METHOD"]
 

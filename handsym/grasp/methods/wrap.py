@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.body import PADS
@@ -19,10 +17,8 @@ from handsym.grasp.synthesis.checks import penetrations
 from handsym.grasp.synthesis.fingers import close_joint, free_posture, segment_contacts
 from handsym.grasp.synthesis.geometry import palm_normal, pose, q_with, rotation
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["wrap", "METHOD"]
 

@@ -10,17 +10,13 @@ fields). A pad (distal phalanx, palm) may be pressed in by its compliance depth
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from scipy.spatial import ConvexHull
 
 from handsym.body import PADS, body_model, palm_vertices, segment_arrays, shape_names
 from handsym.cache import ModelCache
+from handsym.hand import Hand
 from handsym.model import FINGERS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["PAD_COMPRESSION", "CONTACT_CONE_DEG", "posed_arrays", "PENETRATION_TOL",
            "allowed_depth",

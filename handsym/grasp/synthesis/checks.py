@@ -9,8 +9,6 @@ result. The plan's full list of checks (finger–finger, support, opposition…)
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.grasp.synthesis.body import (
@@ -23,9 +21,7 @@ from handsym.grasp.synthesis.body import (
 )
 from handsym.grasp.synthesis.geometry import q_with
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
+from handsym.hand import Hand
 
 __all__ = ["CONTACT_TOL", "PENETRATION_TOL", "penetrations", "finger_depths", "enters",
            "check_grasp", "contact_problem"]

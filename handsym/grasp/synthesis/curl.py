@@ -12,8 +12,6 @@ clear and stops at first contact.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.body import PADS
@@ -33,10 +31,8 @@ from handsym.grasp.synthesis.checks import CONTACT_TOL, enters
 from handsym.grasp.synthesis.fingers import palmar_ok
 from handsym.grasp.synthesis.geometry import q_with
 from handsym.grasp.synthesis.reach import maybe_reachable
+from handsym.hand import Hand
 from handsym.model import FINGERS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["CURL_STEPS", "segment_clearances", "curl_paths", "curl_until_contact", "curl_onto",
            "thumb_onto"]

@@ -4,8 +4,6 @@ finger reaches (object frame, mm; angles rad)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.grasp.ik import finger_reach, solve_finger
@@ -26,10 +24,8 @@ from handsym.grasp.synthesis.reach import (
     reach_depth,
 )
 from handsym.grasp.synthesis.types import Contact, GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["cupped_tips", "free_posture", "tip_contacts", "palmar_ok", "tip_grasp", "solve_tips",
            "clear_solution", "close_joint", "segment_contacts", "anchored"]

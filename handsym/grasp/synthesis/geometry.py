@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from handsym.grasp.synthesis.types import GraspError
+from handsym.hand import Hand
 from handsym.model import FINGERS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["SAMPLES_PER_SEGMENT", "PALM_FACING_JACOBIAN", "palm_normal", "rotation", "pose",
            "segment_names", "chains", "sample_chain", "q_with", "segment_point", "phalanges",

@@ -7,16 +7,12 @@ never stored on the hand.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from handsym.cache import ModelCache
 from handsym.grasp.ik import cloud
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["workspace_cloud", "near_surface", "cloud_seeds", "thumb_index_gap", "opposition_hint",
            "maybe_reachable", "reach_depth"]
