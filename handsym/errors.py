@@ -10,7 +10,7 @@ This module imports nothing: every layer (``derive/``, the runtime, the CLI) may
 
 Errors defined elsewhere, re-based on :class:`HandsymError`:
 
-* ``handsym.grasp.objects.ObjectFileError`` (``ValueError``): a malformed object file;
+* ``handsym.grasp.ObjectFileError`` (``ValueError``): a malformed object file;
 * ``handsym.grasp.GraspError`` (``ValueError``): a grasp that cannot be made as asked;
 * ``handsym.backend.CompileError`` (``RuntimeError``): the compiled backend cannot be had.
 """

@@ -10,7 +10,8 @@ import pytest
 
 from handsym import Hand
 from handsym.grasp import load_object, plan
-from handsym.grasp.objects import ObjectFileError, parse_object
+from handsym.grasp.object_types import ObjectFileError
+from handsym.grasp.objects import parse_object
 from handsym.grasp.rules import FOREARM_ARC_DEG, final_position_check
 
 

@@ -24,7 +24,8 @@ from handsym.grasp import (
     plan,
 )
 from handsym.grasp.decision import ATTRIBUTES, fit, fit_perceptron, hardlim, satlins
-from handsym.grasp.objects import GRAVITY, parse_object
+from handsym.grasp.object_types import GRAVITY
+from handsym.grasp.objects import parse_object
 from handsym.grasp.shapes import Box, Cylinder, Sphere, Torus, frame_from_axis
 from handsym.grasp.stability import classify_equilibrium, tipping_check
 from handsym.model import FINGER_NAMES, FINGERS

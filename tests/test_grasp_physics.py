@@ -13,7 +13,7 @@ import pytest
 
 from handsym import Hand
 from handsym.grasp import load_object, plan
-from handsym.grasp.objects import Part
+from handsym.grasp.object_types import Part
 from handsym.grasp.physics import MAX_DRIFT_MM, scene_xml, simulate
 from handsym.grasp.shapes import Box
 from handsym.grasp.synthesis import HandGrasp

@@ -10,7 +10,8 @@ import pytest
 import trimesh
 
 from handsym import collision
-from handsym.grasp.objects import ObjectFileError, load_object, parse_object
+from handsym.grasp.object_types import ObjectFileError
+from handsym.grasp.objects import load_object, parse_object
 from handsym.grasp.shapes import Sphere
 
 MESH_OBJECT = """

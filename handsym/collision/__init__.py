@@ -13,7 +13,7 @@ Shapes and units
       per phalanx and metacarpal (names as :func:`handsym.body.shape_names`, e.g.
       ``"index_distal"``) and the convex ``"palm"``;
     * :func:`object_collider` ``(obj, pose=None)``: the parts of a
-      :class:`~handsym.grasp.objects.GraspObject` (names ``"<part>"``); spheres, cylinders and
+      :class:`~handsym.grasp.object_types.GraspObject` (names ``"<part>"``); spheres, cylinders and
       boxes are coal's exact shapes; a torus is the union of convex pieces along its tube
       (:meth:`Torus.convex_pieces`); a mesh part is coal's BVH of its triangles;
       ``pose`` is ``world_T_object`` (4×4, mm; default the identity: the object frame);

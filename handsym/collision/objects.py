@@ -106,7 +106,7 @@ def mesh_collider(name: str, pieces, pose=None) -> Collider:
 
 
 def object_collider(obj, pose=None) -> Collider:
-    """The parts of a :class:`~handsym.grasp.objects.GraspObject`, named by part, in the
+    """The parts of a :class:`~handsym.grasp.object_types.GraspObject`, named by part, in the
     object frame placed by ``pose`` (``world_T_object``, default the identity)."""
     shapes = []
     for name, part in obj.parts.items():
@@ -138,7 +138,7 @@ def initial_pose(obj) -> np.ndarray:
 
 
 def support_collider(obj, pose=None) -> Collider | None:
-    """The support an object file names (:class:`~handsym.grasp.objects.Support`) as a
+    """The support an object file names (:class:`~handsym.grasp.object_types.Support`) as a
     half-space named ``"support"``, placed with the object by ``pose`` (world_T_object);
     ``None`` when the object has none (a key in its lock)."""
     s = obj.support

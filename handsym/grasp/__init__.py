@@ -19,13 +19,8 @@ a grasp holds: :mod:`.quality` (wrench space), :mod:`.statics` (forces, torques)
 :mod:`.physics` (:func:`simulate`, MuJoCo), joined for a plan in :mod:`.assess`.
 """
 
-from handsym.grasp.objects import (
-    GraspObject,
-    ObjectFileError,
-    library_names,
-    load_library,
-    load_object,
-)
+from handsym.grasp.object_types import GraspObject, ObjectFileError
+from handsym.grasp.objects import library_names, load_library, load_object
 from handsym.grasp.physics import PhysicsUnavailable, Rollout, simulate
 from handsym.grasp.planner import Plan, plan
 from handsym.grasp.quality import GraspQuality, grasp_quality

@@ -26,8 +26,6 @@ import numpy as np
 from handsym.grasp.decision import ACTIVATIONS, ATTRIBUTES, DecisionNetwork, Perceptron
 from handsym.grasp.methods import METHODS
 from handsym.grasp.object_types import (
-    GRAVITY,
-    HEAVY_WEIGHT_N,
     SUPPORT_KINDS,
     GraspObject,
     GraspSpec,
@@ -40,9 +38,7 @@ from handsym.grasp.rules import Action, ActionKind
 from handsym.grasp.shapes import SHAPE_FIELDS, SHAPES, frame_from_axis
 from handsym.model import frozen as _frozen
 
-__all__ = ["GRAVITY", "HEAVY_WEIGHT_N", "ObjectFileError", "Part", "GraspSpec", "StabilitySpec",
-           "SUPPORT_KINDS", "Support", "GraspObject", "library_names", "load_library",
-           "load_object", "parse_object", "MESH_FIELDS"]
+__all__ = ["library_names", "load_library", "load_object", "parse_object", "MESH_FIELDS"]
 
 # --------------------------------------------------------------------------------------------
 # Loading

@@ -15,7 +15,8 @@ import numpy as np
 from handsym.grasp import synthesis
 from handsym.grasp.checks import Check, hands_opposition
 from handsym.grasp.methods import METHODS
-from handsym.grasp.objects import GraspObject, load_object
+from handsym.grasp.object_types import GraspObject
+from handsym.grasp.objects import load_object
 from handsym.grasp.rules import (
     Action,
     ActionKind,

@@ -177,7 +177,7 @@ class FinalPositionCheck:
 def final_position_check(obj, object_T_wrist) -> FinalPositionCheck:
     """Judge the task in advance from the object's final position (Section 5.5, eq. 5.10).
 
-    ``obj`` is a :class:`~handsym.grasp.objects.GraspObject` (its ``final_transform`` is B),
+    ``obj`` is a :class:`~handsym.grasp.object_types.GraspObject` (its ``final_transform`` is B),
     ``object_T_wrist`` (4, 4) the grasp's wrist pose in the object frame (mm).
     """
     from scipy.spatial.transform import Rotation
