@@ -343,14 +343,16 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def segment_arrays(hand: Hand, frames: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Capsule end points and palmar normals of one posture from ``hand.frames(q)``.
+def segment_arrays(model: HandModel,
+                   frames: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Capsule end points and palmar normals of one posture from its frames (``hand.frames(q)``
+    or :func:`handsym.kinematics.finger_frames`) and the hand's ``model``.
 
     Returns ``p0``, ``p1``, ``palmar``, each (n, 3), in the order of :func:`shape_names`
     (the fast path of :mod:`handsym.collision`; :func:`pose` wraps it in objects).
     """
-    body = body_model(hand.model)
-    sign = -1.0 if hand.side == "left" else 1.0  # a mirror reverses cross products
+    body = body_model(model)
+    sign = -1.0 if model.side == "left" else 1.0  # a mirror reverses cross products
     p0, p1, axes, fixed_normal = [], [], [], []
     for f in FINGER_NAMES:
         T = frames[f]  # (n + 1, 4, 4)
@@ -381,10 +383,10 @@ _THUMB_DISTAL = ("thumb", _ROWS["thumb"][-1])
 _PALM_FINGERS = ("index", "middle", "ring", "small")
 
 
-def palm_vertices(hand: Hand, p0: np.ndarray, p1: np.ndarray, palmar: np.ndarray,
+def palm_vertices(model: HandModel, p0: np.ndarray, p1: np.ndarray, palmar: np.ndarray,
                   thumb_base: np.ndarray) -> np.ndarray:
     """The points (k, 3) whose convex hull is the palm, from the posed metacarpals."""
-    body = body_model(hand.model)
+    body = body_model(model)
     i = _METACARPAL_ROWS
     n = palmar[i]  # (4, 3)
     lateral = _unit(cross(p1[i] - p0[i], n)) * body.palm_half_widths[:, None]
@@ -414,7 +416,7 @@ def pose(hand: Hand, q: ArrayLike, frame: str = "wrist") -> PosedBody:
     if frames["thumb"].ndim != 3:
         raise InputError("Hand.body takes one posture, q of shape (25,)")
     body = body_model(hand.model)
-    p0, p1, nrm = segment_arrays(hand, frames)
+    p0, p1, nrm = segment_arrays(hand.model, frames)
     capsules = []
     for i, name in enumerate(shape_names()):
         finger, segment = name.split("_", 1)
@@ -425,7 +427,7 @@ def pose(hand: Hand, q: ArrayLike, frame: str = "wrist") -> PosedBody:
             centre = p0[i] + spec.at * (p1[i] - p0[i]) + r * nrm[i]
             pad = Pad(f"{finger}_pad", name, centre, nrm[i].copy(), spec.depth)
         capsules.append(Capsule(name, finger, segment, p0[i], p1[i], r, r, nrm[i], pad))
-    verts = palm_vertices(hand, p0, p1, nrm, frames["thumb"][0, :3, 3])
+    verts = palm_vertices(hand.model, p0, p1, nrm, frames["thumb"][0, :3, 3])
     palm_n = _unit(nrm[_METACARPAL_ROWS].sum(0))
     palmar_face = verts[(verts - verts.mean(0)) @ palm_n > 0]
     palm_pad = Pad("palm_pad", "palm", palmar_face.mean(0), palm_n, PADS["palm"].depth)

@@ -48,8 +48,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from handsym import __version__
+from handsym import body as _body
 from handsym.arrays import as_rigid_transform
 from handsym.frames import mirror_pose
+from handsym.kinematics import finger_frames
 
 __all__ = ["FORMATS", "Link", "kinematic_tree", "palm_stl", "palm_vertices", "write_urdf",
            "rpy", "quaternion", "urdf", "mjcf", "write"]
@@ -135,10 +137,8 @@ def kinematic_tree(model: HandModel, finger_diameter: float | None = None) -> tu
     "left"`` every frame is conjugated by the mirror and every joint axis is ``-z``. Radii are
     the body's (:func:`handsym.body.body_model`), or ``finger_diameter / 2`` (mm) for all.
     """
-    from handsym.body import body_model
-
     mirror = model.side == "left"
-    body = body_model(model)
+    body = _body.body_model(model)
 
     def radius(finger, segment):
         r = body.radii[finger][segment] if finger_diameter is None else finger_diameter / 2
@@ -264,10 +264,9 @@ def _diameter(finger_diameter) -> float | None:
 
 def palm_vertices(model: HandModel) -> np.ndarray:
     """The palm's convex vertices (k, 3) in the wrist frame at zero CMC angles, metres."""
-    from handsym.hand import Hand
-
-    hand = Hand.from_model(model)
-    return hand.body(np.zeros(len(JOINTS))).palm_vertices / _MM_PER_M
+    frames = {f: T[0] for f, T in finger_frames(model, np.zeros((1, len(JOINTS)))).items()}
+    p0, p1, nrm = _body.segment_arrays(model, frames)
+    return _body.palm_vertices(model, p0, p1, nrm, frames["thumb"][0, :3, 3]) / _MM_PER_M
 
 
 def palm_stl(model: HandModel) -> bytes:

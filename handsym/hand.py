@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from handsym import fastcall, functions
+from handsym import fastcall, functions, kinematics
 from handsym.arrays import FINGER_SLICES as _FINGER_SLICES
 from handsym.arrays import as_finger_postures, as_postures, as_rigid_transform, uniform_postures
 from handsym.cache import ModelCache
@@ -323,21 +323,12 @@ class Hand:
         Poses are ``wrist_T_k`` or ``world_T_k``.
         """
         Q, single = as_postures(q)
-        out = {}
-        for finger, chain in FINGERS.items():
-            k = chain.n_joints + 1
-            (M,) = functions.evaluate(f"{finger}_frames", Q[:, _FINGER_SLICES[finger]],
-                                       self._model.parameters[finger], backend=self._backend)
-            # M (N, 4, 4k) views a (N, 4k, 4) buffer: column-major 4x4 blocks side by side
-            T = M.swapaxes(1, 2).reshape(-1, k, 4, 4).swapaxes(2, 3)  # (N, k, 4, 4)
-            if self.side == "left":
-                T = mirror_pose(T)
-            if frame == Frame.WORLD:
-                T = self._wrist_pose @ T
-            else:
-                check_name("frame", frame, FRAMES)
-            out[finger] = T[0] if single else T
-        return out
+        if frame != Frame.WORLD:
+            check_name("frame", frame, FRAMES)
+        out = kinematics.finger_frames(self._model, Q, backend=self._backend)
+        if frame == Frame.WORLD:
+            out = {f: self._wrist_pose @ T for f, T in out.items()}
+        return {f: T[0] for f, T in out.items()} if single else out
 
     def joint_positions(self, q: ArrayLike, frame: str = "wrist") -> dict[str, np.ndarray]:
         """The skeleton of one posture ``q`` (25,): per finger, its distinct joint centres from

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import math
 import re
+import subprocess
+import sys
 import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -187,6 +189,8 @@ def test_default_geometry_is_the_body(side, tmp_path):
                        tuple(np.round(centre + half * axis, 6))])
         np.testing.assert_allclose(ends, sorted([tuple(np.round(c.p0, 6)),
                                                  tuple(np.round(c.p1, 6))]), atol=1e-6)
+    # the palm export computes from the model is the palm Hand.body poses, in metres
+    np.testing.assert_array_equal(export.palm_vertices(hand.model), body.palm_vertices / 1000.0)
     # the palm's hull in MuJoCo has the volume of the body's palm
     palm_volume = body.palm_mesh().volume / 1e9
     urdf = ET.fromstring(export.urdf(hand.model, palm_file="p.stl"))
@@ -201,6 +205,16 @@ def test_default_geometry_is_the_body(side, tmp_path):
     # STL stores float32 coordinates: about 1e-7 of relative precision
     assert palm.is_watertight and palm.volume == pytest.approx(palm_volume, rel=1e-6)
     assert path.read_text() == export.urdf(hand.model, palm_file="h.urdf.palm.stl")
+
+
+def test_export_depends_on_the_model_not_on_hand():
+    """The exporters take a HandModel and evaluate it through handsym.functions: writing both
+    formats (the palm's mesh included) imports no handsym.hand (issue 10, point 5)."""
+    code = ("import sys; from handsym import export; from handsym.model import HandModel; "
+            "m = HandModel.from_anthropometry(190.0, 90.0, side='left'); "
+            "export.mjcf(m); export.urdf(m, palm_file='p.stl'); export.palm_stl(m); "
+            "assert 'handsym.hand' not in sys.modules, sorted(sys.modules)")
+    subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_output_is_deterministic(tmp_path):

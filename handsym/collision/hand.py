@@ -28,7 +28,7 @@ _PALMS: OrderedDict = OrderedDict()
 def _hand_capsules(hand) -> tuple:
     """coal.Capsule per shape of the body (radius and length fixed per hand)."""
     def build():
-        p0, p1, _ = _body.segment_arrays(hand, hand.frames(hand.neutral_posture))
+        p0, p1, _ = _body.segment_arrays(hand.model, hand.frames(hand.neutral_posture))
         radii = _body.body_model(hand.model).radii
         caps = []
         for name, a, b in zip(_body.shape_names(), p0, p1):
@@ -78,7 +78,7 @@ def hand_collider(hand: Hand, q, frame: str = "world") -> Collider:
     frames = hand.frames(q, frame=frame)
     if frames["thumb"].ndim != 3:
         raise InputError("hand_collider takes one posture, q of shape (25,)")
-    p0, p1, nrm = _body.segment_arrays(hand, frames)
+    p0, p1, nrm = _body.segment_arrays(hand.model, frames)
     R = _frames_along(p0, p1)
     mid = (p0 + p1) / 2
     caps = _hand_capsules(hand)
@@ -89,7 +89,7 @@ def hand_collider(hand: Hand, q, frame: str = "world") -> Collider:
         piece = _Piece(cap, _transform(R[k], mid[k]), mid[k], half[k] + cap.radius,
                        samples=(axes[k], cap.radius))
         shapes.append(_Shape(name, (piece,)))
-    verts = _body.palm_vertices(hand, p0, p1, nrm, frames["thumb"][0, :3, 3])
+    verts = _body.palm_vertices(hand.model, p0, p1, nrm, frames["thumb"][0, :3, 3])
     c = verts.mean(0)
     palm = _Piece(_palm_convex(verts), _IDENTITY, c, float(np.linalg.norm(verts - c, axis=1).max()),
                   samples=(verts, 0.0))  # its vertices; _query adds their midpoints

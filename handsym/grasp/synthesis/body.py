@@ -103,8 +103,8 @@ def posed_arrays(hand: Hand, q, T):
     """Every capsule of one posture in the object frame: ``names``, p0, p1 (n, 3), radii (n,),
     palmar (n, 3), and the palm's hull vertices (k, 3)."""
     frames = hand.frames(q)
-    p0, p1, nrm = segment_arrays(hand, frames)
-    verts = palm_vertices(hand, p0, p1, nrm, frames["thumb"][0, :3, 3])
+    p0, p1, nrm = segment_arrays(hand.model, frames)
+    verts = palm_vertices(hand.model, p0, p1, nrm, frames["thumb"][0, :3, 3])
     R, t = T[:3, :3], T[:3, 3]
     names = shape_names()
     body = body_model(hand.model)
