@@ -152,6 +152,29 @@ def test_workspace_refuses_limits_it_was_not_derived_at():
     assert len(h.workspace("index").singular_sets) == len(Hand().workspace("index").singular_sets)
 
 
+def test_grasp_and_workspace_draw_from_one_posture_cloud_cache():
+    """The grasp planner's cloud and a workspace's reach sample are both
+    handsym.clouds.posture_cloud: one cache keyed by model digest, chain and size, so hands of
+    one model share them; a finger's sample is its draws and the corners of its joint box."""
+    import itertools
+
+    from handsym.clouds import posture_cloud
+    from handsym.grasp import ik as grasp_ik
+    from handsym.workspace.reach import sample_cloud
+
+    a, b = Hand.from_model(MODEL), Hand.from_model(MODEL)
+    assert grasp_ik.cloud(a) is posture_cloud(b, "hand", 20000)
+    Q, tips = cloud = sample_cloud(b.workspace("index"))
+    assert cloud is posture_cloud(a, "index", 4096)
+    lims = np.asarray(a.joint_limits)[list(a.finger_joints("index"))]
+    assert Q.shape == (4096 + 2 ** len(lims), len(lims))
+    assert ((Q >= lims[:, 0]) & (Q <= lims[:, 1])).all()
+    assert {tuple(r) for r in Q[4096:]} == set(itertools.product(*lims))
+    np.testing.assert_array_equal(tips, a.fingertip("index", Q))
+    with pytest.raises(ValueError, match="chain"):
+        posture_cloud(a, "wrist", 10)
+
+
 def test_model_cache_is_an_lru_keyed_by_digest():
     from handsym.cache import ModelCache
 

@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from handsym import functions, lsq
-from handsym.cache import ModelCache
+from handsym.clouds import posture_cloud
 from handsym.hand import Hand
 from handsym.model import FINGERS
 
@@ -43,19 +43,11 @@ def _seeds(hand, finger: str) -> np.ndarray:
                              lo + 0.7 * (hi - lo)]), lo, hi)
 
 
-#: bounded: a population study poses thousands of hands, 6.4 MB of cloud each
-_CLOUDS = ModelCache("grasp posture clouds", maxsize=8)
-
-
 def cloud(hand: Hand, n: int = 20000):
     """Random postures within the limits and their fingertips: ((n, 25), (n, 5, 3) wrist
-    frame, mm), cached per hand model (its digest). Used as a reach pre-filter and as IK
-    starting points."""
-    def compute():
-        Q = hand.random_postures(n, rng=12345)
-        return Q, hand.fingertips(Q)
-
-    return _CLOUDS.get(hand.model, (n,), compute)
+    frame, mm), the whole hand's :func:`handsym.clouds.posture_cloud` (cached per model).
+    Used as a reach pre-filter and as IK starting points."""
+    return posture_cloud(hand, "hand", n)
 
 
 def nearest_sampled(hand: Hand, finger: str, target, k: int = 4) -> np.ndarray:

@@ -52,7 +52,6 @@ class Workspace:
         self._derived_sets = sets_of(finger)
         self._limits_differ = limits_differ(finger, self._lims)
         self._boundary_cache: dict = {}
-        self._cloud = None  # handsym.workspace.reach.sample_cloud's
         self._layout_cache = None
 
     @property

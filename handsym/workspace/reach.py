@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from handsym import lsq
-from handsym.arrays import uniform_postures
+from handsym.clouds import posture_cloud
 from handsym.errors import InputError
 from handsym.frames import mirror_points
 from handsym.ik.newton import newton_function
@@ -37,15 +37,10 @@ class Reach:
 
 
 def sample_cloud(ws: Workspace) -> tuple[np.ndarray, np.ndarray]:
-    """The fixed posture sample of ``ws``'s finger, (k, n) rad, and its fingertips (k, 3) mm
-    (made once per workspace)."""
-    if ws._cloud is None:
-        Q = uniform_postures(ws._lims, 4096, rng=12345)
-        # plus the corners of the box: the envelope is made of joints at limits
-        corners = np.array(np.meshgrid(*[[a, b] for a, b in ws._lims], indexing="ij"))
-        Q = np.vstack([Q, corners.reshape(ws._n, -1).T])
-        ws._cloud = (Q, ws.hand.fingertip(ws.finger, Q))
-    return ws._cloud
+    """The fixed posture sample of ``ws``'s finger, (k, n) rad, and its fingertips (k, 3) mm:
+    4096 draws and the corners of its joint box, the finger's
+    :func:`handsym.clouds.posture_cloud` (cached per model)."""
+    return posture_cloud(ws.hand, ws.finger, 4096)
 
 
 def reachable(ws: Workspace, points: ArrayLike, tol: float = 1e-3, starts: int = 4,
