@@ -223,25 +223,23 @@ static int hs_batch(const hs_info* F, const casadi_real* const* in, const casadi
 }
 """
 
+#: The two batch entries of a function, one text: ``check`` 1 (``handsym_checked_<name>``)
+#: returns 3 when the first input has a non-finite entry, 0 (``handsym_batch_<name>``) does not.
+_BATCH_ENTRY = r"""CASADI_SYMBOL_EXPORT int handsym_%(entry)s_%(name)s(casadi_int n, int nthreads,
+    casadi_int off, %(params)s) {
+  const casadi_real* in[%(n_in)d] = {%(ins)s};
+  const casadi_int step[%(n_in)d] = {%(steps)s};
+  casadi_real* out[%(n_out)d] = {%(outs)s};
+  return hs_batch(&hs_info_%(name)s, in, step, out, n, nthreads, %(check)d);
+}"""
+
 _WRAPPER_FUNC = r"""
 static const casadi_int hs_nnz_%(name)s[%(n_out)d] = {%(nnz)s};
 %(soa_decl)sstatic const hs_info hs_info_%(name)s = {%(name)s, %(n_in)d, %(n_out)d,
   %(sz_arg)d, %(sz_res)d, %(sz_iw)d, %(sz_w)d, hs_nnz_%(name)s, %(soa)s, %(soa_in)d};
-CASADI_SYMBOL_EXPORT int handsym_batch_%(name)s(casadi_int n, int nthreads, casadi_int off,
-                                                  %(params)s) {
-  const casadi_real* in[%(n_in)d] = {%(ins)s};
-  const casadi_int step[%(n_in)d] = {%(steps)s};
-  casadi_real* out[%(n_out)d] = {%(outs)s};
-  return hs_batch(&hs_info_%(name)s, in, step, out, n, nthreads, 0);
-}
+%(batch)s
 /* the same, but returns 3 when the first input has a non-finite entry */
-CASADI_SYMBOL_EXPORT int handsym_checked_%(name)s(casadi_int n, int nthreads, casadi_int off,
-                                                    %(params)s) {
-  const casadi_real* in[%(n_in)d] = {%(ins)s};
-  const casadi_int step[%(n_in)d] = {%(steps)s};
-  casadi_real* out[%(n_out)d] = {%(outs)s};
-  return hs_batch(&hs_info_%(name)s, in, step, out, n, nthreads, 1);
-}
+%(checked)s
 /* one point, arguments are numpy array objects (data pointer at hs_offset): the fewer the
    arguments, the cheaper the ctypes call */
 CASADI_SYMBOL_EXPORT int handsym_one_%(name)s(%(one_params)s) {
@@ -290,18 +288,20 @@ def c_source(module: str, functions: dict, soa: tuple[str, ...] = ()) -> tuple[s
         n_in, n_out = f.n_in(), f.n_out()
         params = [f"const void* a{k}, casadi_int s{k}" for k in range(n_in)]
         params += [f"void* r{k}" for k in range(n_out)]
+        batch = {"name": name, "n_in": n_in, "n_out": n_out, "params": ", ".join(params),
+                 "ins": ", ".join(f"HS_PTR(a{k}, off)" for k in range(n_in)),
+                 "steps": ", ".join(f"s{k}" for k in range(n_in)),
+                 "outs": ", ".join(f"HS_PTR(r{k}, off)" for k in range(n_out))}
         parts.append(_WRAPPER_FUNC % {
             "name": name, "n_in": n_in, "n_out": n_out,
+            "batch": _BATCH_ENTRY % {**batch, "entry": "batch", "check": 0},
+            "checked": _BATCH_ENTRY % {**batch, "entry": "checked", "check": 1},
             "soa_decl": (f"int {name}_soa(const double* const*, double* const*, long long);\n"
                          if name in soa else ""),
             "soa": f"{name}_soa" if name in soa else "0",
             "soa_in": f.nnz_in(0) if name in soa else 0,
             "nnz": ", ".join(str(f.nnz_out(k)) for k in range(n_out)),
             "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w(),
-            "params": ", ".join(params),
-            "ins": ", ".join(f"HS_PTR(a{k}, off)" for k in range(n_in)),
-            "steps": ", ".join(f"s{k}" for k in range(n_in)),
-            "outs": ", ".join(f"HS_PTR(r{k}, off)" for k in range(n_out)),
             "one_params": ", ".join([f"const void* a{k}" for k in range(n_in)]
                                     + [f"void* r{k}" for k in range(n_out)]),
             "one_ins": ", ".join(f"HS_PTR(a{k}, hs_offset)" for k in range(n_in)),
