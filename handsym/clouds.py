@@ -29,7 +29,8 @@ SEED = 12345
 CHAINS = ("hand", *FINGER_NAMES)
 
 #: bounded: a population study poses thousands of hands, 6.4 MB per 20,000-posture hand cloud
-_CLOUDS = ModelCache("posture clouds", maxsize=16)
+#: (a finger's 4,096-posture cloud is 0.3 MB); one hand's six clouds fit
+_CLOUDS = ModelCache("posture clouds", maxsize=8)
 
 
 def posture_cloud(hand: Hand, chain: str, n: int) -> tuple[np.ndarray, np.ndarray]:
