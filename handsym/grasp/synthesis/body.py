@@ -10,17 +10,13 @@ fields). A pad (distal phalanx, palm) may be pressed in by its compliance depth
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from scipy.spatial import ConvexHull
 
 from handsym.body import PADS, body_model, palm_vertices, segment_arrays, shape_names
 from handsym.cache import ModelCache
+from handsym.hand import Hand
 from handsym.model import FINGERS
-
-if TYPE_CHECKING:
-    from handsym.hand import Hand
 
 __all__ = ["PAD_COMPRESSION", "CONTACT_CONE_DEG", "posed_arrays", "PENETRATION_TOL",
            "allowed_depth",
@@ -107,8 +103,8 @@ def posed_arrays(hand: Hand, q, T):
     """Every capsule of one posture in the object frame: ``names``, p0, p1 (n, 3), radii (n,),
     palmar (n, 3), and the palm's hull vertices (k, 3)."""
     frames = hand.frames(q)
-    p0, p1, nrm = segment_arrays(hand, frames)
-    verts = palm_vertices(hand, p0, p1, nrm, frames["thumb"][0, :3, 3])
+    p0, p1, nrm = segment_arrays(hand.model, frames)
+    verts = palm_vertices(hand.model, p0, p1, nrm, frames["thumb"][0, :3, 3])
     R, t = T[:3, :3], T[:3, 3]
     names = shape_names()
     body = body_model(hand.model)
