@@ -54,34 +54,34 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     pushed the ball out of the other side); the recentred grasp if it is nearer centred with
     every digit still touching."""
     hg = _spread(hand, obj, spec, part, fingers, side)
-    off = _off_centre(hg, part, fingers)
-    if abs(off[0]) <= RECENTRE_MM:
+    off, placed = _off_centre(hg, part, fingers)
+    if abs(off) <= RECENTRE_MM:
         return hg
-    try:
-        again = _spread(hand, obj, spec, part, fingers, side, shift=off[1] + off[0])
+    try:  # the same placement but for the move across the fingers
+        again = _spread(hand, obj, spec, part, fingers, side,
+                        place=placed + np.array([off, 0.0, 0.0]))
     except GraspError:
         return hg
-    if abs(_off_centre(again, part, fingers)[0]) >= abs(off[0]) or \
+    if abs(_off_centre(again, part, fingers)[0]) >= abs(off) or \
             {c.finger for c in hg.contacts} - {c.finger for c in again.contacts}:
         return hg  # no nearer centred, or a digit (the thumb) lost
     return replace(again, notes=again.notes + (
-        f"palm moved {off[0]:+.0f} mm across the fingers: their contacts centred on the "
+        f"palm moved {off:+.0f} mm across the fingers: their contacts centred on the "
         f"{part.name}",))
 
 
-def _off_centre(hg, part, fingers) -> tuple[float, float]:
-    """(offset, placed) mm along the wrist's x (across the fingers): of the fingertip contacts'
-    centroid (not the thumb's) from the part's centroid, and of the part's centroid from the
-    wrist's origin (the placement :func:`_spread` searched from)."""
+def _off_centre(hg, part, fingers) -> tuple[float, np.ndarray]:
+    """(offset mm, placed (3,) mm): the offset along the wrist's x (across the fingers) of the
+    fingertip contacts' centroid (not the thumb's) from the part's centroid, and where the
+    part's centroid is in the wrist's frame (the placement :func:`_spread` found)."""
     R, t = hg.world_T_wrist[:3, :3], hg.world_T_wrist[:3, 3]
     C = part.shape.centroid
     P = [c.achieved for c in hg.contacts if c.finger != "thumb"]
-    if not P:
-        return 0.0, float(R[:, 0] @ (C - t))
-    return float(R[:, 0] @ (np.mean(P, axis=0) - C)), float(R[:, 0] @ (C - t))
+    off = float(R[:, 0] @ (np.mean(P, axis=0) - C)) if P else 0.0
+    return off, R.T @ (C - t)
 
 
-def _spread(hand: Hand, obj, spec, part, fingers, side="right", shift=None) -> HandGrasp:
+def _spread(hand: Hand, obj, spec, part, fingers, side="right", place=None) -> HandGrasp:
     """Fingertips on the surface around the part, the palm facing it (precision handling).
 
     The palm faces the grasp point ``X(u, v)`` with the part's centroid under the centroid
@@ -89,8 +89,8 @@ def _spread(hand: Hand, obj, spec, part, fingers, side="right", shift=None) -> H
     ``palm_distance``) until every finger, curled from open until its body meets the part
     (:func:`~handsym.grasp.synthesis.curl.curl_onto`), touches it with its distal pad's
     palmar side, clear of the fingers placed before it, without any segment entering it.
-    ``shift`` (mm): the wrist's x the part's centroid is placed under (default the cupped
-    fingertips' centroid).
+    ``place`` (3,) mm: the one placement to try, the part's centroid in the wrist's frame
+    (default: searched).
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
@@ -98,14 +98,14 @@ def _spread(hand: Hand, obj, spec, part, fingers, side="right", shift=None) -> H
     tips = cupped_tips(hand)
     sel = [FINGER_NAMES.index(f) for f in fingers]
     cx, cy = tips[sel, 0].mean(), tips[sel, 1].mean()
-    if shift is not None:  # the part's centroid at this x of the wrist frame (recentring)
-        cx = shift
     d0 = spec.options.get("palm_distance", 60.0)
     last, seen, thumbless = None, None, None
     cands = sorted(((d, dx, dy) for d in np.arange(0.0, 161.0, 10.0)
                     for dx in (0.0, -15.0, 15.0, -30.0, 30.0, -45.0, -60.0)
                     for dy in (0.0, -15.0, 15.0, -30.0, -45.0, -60.0)),
                    key=lambda c: abs(c[0] - d0) + abs(c[1]) + abs(c[2]))
+    if place is not None:  # T below puts the wrist-frame point (cx, cy, -d) on C
+        cx, cy, cands = place[0], place[1], [(-place[2], 0.0, 0.0)]
     clouds = {f: workspace_cloud(hand, f) for f in fingers}
     # the fingers from the index out, each fanned, then the thumb opposite them
     order = [f for f in FINGER_NAMES if f in fingers]
