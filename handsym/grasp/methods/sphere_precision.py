@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from handsym.frames import mirror_points
 from handsym.grasp.methods.base import GraspMethod
+from handsym.grasp.methods.spread import spread
 from handsym.grasp.synthesis.body import tip_offset
 from handsym.grasp.synthesis.fingers import solve_tips, tip_grasp
 from handsym.grasp.synthesis.geometry import palm_normal, pose, rotation
@@ -88,6 +90,24 @@ def sphere_precision(hand: Hand, obj, spec, part, fingers, side="right") -> Hand
         tried += 1
         if tried > 40:
             break
+        if tried == 2:
+            # The thesis's placement failed. What a precision grasp of a ball needs is pad
+            # contacts that oppose, not contacts on the equator: with a body the index's
+            # middle phalanx enters the ball when its pad is on the equator from above, and
+            # where it reaches the ring curls across the free middle finger. So next the
+            # fingers are curled until their pads meet the ball, wherever that is, the thumb
+            # across from them (the spread method's search), before the other equator
+            # placements (docs/grasping.md).
+            try:
+                hg = spread(hand, obj, spec, part, fingers, side)
+                return replace(hg, notes=(
+                    f"sphere precision grasp: ρ = {rho:g} mm, not the thesis's placement "
+                    f"(Section 6.2, the contacts on the equator: {last}); the fingers "
+                    "curled onto the ball where their pads meet it, the thumb across from "
+                    "them",) + hg.notes)
+            except GraspError as exc:
+                last = str(exc)
+                seen = exc.grasp or seen
         T = pose(R, part.shape.centroid - R @ c)
         targets = {f: R @ p + T[:3, 3] for f, p in targets_for(c, a, lat).items()}
         q, left = solve_tips(hand, T, targets, obj)

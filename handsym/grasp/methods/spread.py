@@ -12,10 +12,12 @@ from handsym.grasp.synthesis.body import (
     body_depths,
     object_normal,
     posed_arrays,
+    segment_contact,
     self_clearance,
     support_height,
 )
-from handsym.grasp.synthesis.curl import curl_onto, thumb_onto
+from handsym.grasp.synthesis.checks import CONTACT_TOL
+from handsym.grasp.synthesis.curl import curl_onto, thumb_onto, thumb_tip_onto
 from handsym.grasp.synthesis.fingers import cupped_tips, free_posture, tip_grasp
 from handsym.grasp.synthesis.geometry import palm_normal, pose, rotation
 from handsym.grasp.synthesis.reach import near_surface, workspace_cloud
@@ -95,13 +97,16 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             q = got[0]
             targets[f] = got[1].achieved
             placed.append(f)
-        thumb = ""
+        thumb = pulp = ""
         if "thumb" in fingers and not missing:
             # the thumb's pad across the part from the fingers' (opposition): within 105° of
             # their normals' opposite, at least the opposition check's 60° plus 15°
             against = -np.mean([object_normal(obj, p) for p in targets.values()], axis=0) \
                 if targets else -N
-            qt = thumb_onto(hand, obj, part, q, T, against / np.linalg.norm(against), 105.0)
+            against = against / np.linalg.norm(against)
+            qt, at_tip = thumb_onto(hand, obj, part, q, T, against, 105.0), False
+            if qt is None:  # the pad's centre cannot face it: the pulp at the fingertip
+                qt, at_tip = thumb_tip_onto(hand, obj, part, q, T, against), True
             if qt is None:  # left clear; the opposition check (one hand) says what it lacks
                 q = free_posture(hand, obj, q, T, "thumb")
                 thumb = "; the thumb finds no pad contact, it is kept clear"
@@ -109,6 +114,11 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                 q = qt
                 tip = T[:3, :3] @ hand.fingertip("thumb", q) + T[:3, 3]
                 targets["thumb"] = part.shape.closest_point(tip)
+                if at_tip:  # where the pulp touches (its side may touch before its end)
+                    c = segment_contact(obj, hand, q, T, "thumb", "distal", None, side,
+                                        tol=CONTACT_TOL)
+                    targets["thumb"] = targets["thumb"] if c is None else c.achieved
+                    pulp = "; the thumb's fingertip pulp on the part"
         if missing:
             last = GraspError(f"the {missing[0]} finds no pad contact on the {part.name} with "
                               f"the palm {d:g} mm from its centre", "reach")
@@ -116,7 +126,7 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         try:
             hg = tip_grasp(hand, obj, q, T, targets, side,
                            (f"fingertips curled onto the {part.name}; palm {d:g} mm from "
-                            f"its centre{thumb}",))
+                            f"its centre{thumb}{pulp}",))
         except GraspError as exc:
             last, seen = exc, exc.grasp or seen
             continue

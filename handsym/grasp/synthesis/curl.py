@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from handsym.hand import Hand
 
 __all__ = ["CURL_STEPS", "segment_clearances", "curl_paths", "curl_until_contact", "curl_onto",
-           "thumb_onto"]
+           "thumb_onto", "thumb_tip_onto"]
 
 CURL_STEPS = 32  #: samples along a path before the bisection on the first contact
 
@@ -180,6 +180,43 @@ def thumb_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 60.0
             break
         sol = solve_pad(hand, "thumb", Tinv[:3, :3] @ P[i] + Tinv[:3, 3], Tinv[:3, :3] @ N[i],
                         pad, along=(0.8, 0.95))
+        if sol.distance <= 1e-2 and _thumb_ok(hand, obj, q, T, sol.q, P[i]):
+            return q_with(hand, q, "thumb", sol.q)
+    return None
+
+
+def thumb_tip_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 45.0,
+                   tries: int = 12) -> np.ndarray | None:
+    """The thumb's fingertip pulp onto the part's surface facing ``prefer`` (object frame unit
+    vector), for when :func:`thumb_onto` finds no posture that turns the pad's centre to face
+    it: surface points whose normal is within ``within_deg`` of ``prefer``, the most nearly
+    facing first; the skeleton's fingertip by IK to :func:`~.body.pad_target` (the distal
+    capsule's end cap on the point, pressed ``PAD_COMPRESSION``), the other solutions of the
+    redundant chain tried when one enters the object. The first with no thumb segment in the
+    object, the contact within the pulp's cone and the thumb clear of the fingers, the palm
+    and the support is kept. Returns the new q, or None."""
+    from handsym.grasp.ik import solve_finger
+    from handsym.grasp.synthesis.fingers import clear_solution
+
+    (u0, u1), (v0, v1) = part.shape.domain
+    U, V = np.meshgrid(np.linspace(u0, u1, 19), np.linspace(v0, v1, 24, endpoint=False))
+    P, N = part.shape.point(U, V).reshape(-1, 3), part.shape.normal(U, V).reshape(-1, 3)
+    cos = N @ prefer
+    keep = np.flatnonzero(cos > np.cos(np.radians(within_deg)))
+    Tinv = np.linalg.inv(T)
+    tried = 0
+    for i in keep[np.argsort(-cos[keep], kind="stable")]:
+        pw = Tinv[:3, :3] @ pad_target(obj, hand, "thumb", P[i]) + Tinv[:3, 3]
+        if not maybe_reachable(hand, "thumb", pw[None])[0]:
+            continue
+        tried += 1
+        if tried > tries:
+            break
+        sol = solve_finger(hand, "thumb", pw, tol=1e-2)
+        if sol.distance > 1e-2:
+            continue
+        if not _thumb_ok(hand, obj, q, T, sol.q, P[i]):
+            sol = clear_solution(hand, obj, q, T, "thumb", pw, sol, P[i])
         if sol.distance <= 1e-2 and _thumb_ok(hand, obj, q, T, sol.q, P[i]):
             return q_with(hand, q, "thumb", sol.q)
     return None
