@@ -39,7 +39,7 @@ if TYPE_CHECKING:
     from handsym.hand import Hand
 
 __all__ = ["CURL_STEPS", "segment_clearances", "curl_paths", "curl_until_contact", "curl_onto",
-           "thumb_onto", "thumb_tip_onto"]
+           "thumb_onto", "thumb_tip_onto", "thumb_ok"]
 
 CURL_STEPS = 32  #: samples along a path before the bisection on the first contact
 
@@ -180,7 +180,7 @@ def thumb_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 60.0
             break
         sol = solve_pad(hand, "thumb", Tinv[:3, :3] @ P[i] + Tinv[:3, 3], Tinv[:3, :3] @ N[i],
                         pad, along=(0.8, 0.95))
-        if sol.distance <= 1e-2 and _thumb_ok(hand, obj, q, T, sol.q, P[i]):
+        if sol.distance <= 1e-2 and thumb_ok(hand, obj, q, T, sol.q, P[i]):
             return q_with(hand, q, "thumb", sol.q)
     return None
 
@@ -215,14 +215,16 @@ def thumb_tip_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 45.0
         sol = solve_finger(hand, "thumb", pw, tol=1e-2)
         if sol.distance > 1e-2:
             continue
-        if not _thumb_ok(hand, obj, q, T, sol.q, P[i]):
+        if not thumb_ok(hand, obj, q, T, sol.q, P[i]):
             sol = clear_solution(hand, obj, q, T, "thumb", pw, sol, P[i])
-        if sol.distance <= 1e-2 and _thumb_ok(hand, obj, q, T, sol.q, P[i]):
+        if sol.distance <= 1e-2 and thumb_ok(hand, obj, q, T, sol.q, P[i]):
             return q_with(hand, q, "thumb", sol.q)
     return None
 
 
-def _thumb_ok(hand, obj, q, T, qt, p) -> bool:
+def thumb_ok(hand, obj, q, T, qt, p) -> bool:
+    """Thumb angles ``qt`` (the rest of ``q`` kept) with no thumb segment in the object, the
+    contact at ``p`` on its pulp, the thumb clear of the fingers and palm, and of the support."""
     qq = q_with(hand, q, "thumb", qt)
     return (not enters(hand, obj, q, T, "thumb", qt) and palmar_ok(hand, obj, qq, T, "thumb", p)
             and self_clearance(hand, qq, "thumb") >= 0.0
