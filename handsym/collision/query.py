@@ -1,0 +1,245 @@
+"""One hand against one object, prepared once and queried per posture (see
+:mod:`handsym.collision`): coal's broadphase managers (``DynamicAABBTreeCollisionManager``)
+over the body's capsules and palm and over the object's pieces, built once; per posture only
+the capsules' transforms (and the palm's hull, when the ring or small CMC moves) are set and one
+C++ call finds the nearest pair.
+
+The answer equals :meth:`Collider.closest` of ``hand_collider(hand, q)`` against
+``object_collider(obj, pose)`` (``tests/test_collision_query.py`` compares them over random
+postures): when the hand is clear of the object coal's broadphase distance with its default
+callback is the exact nearest pair (GJK between convex pieces, a mesh's BVH); when they
+overlap, that callback stops at the first colliding pair (distance 0, no depth), so the
+deepest penetration is measured by the per-pair path on the shapes whose bounding balls meet
+the object's, as :meth:`Collider.closest` does. A mesh part's "inside" comes from its own
+signed distance there too (a BVH is a surface): a hand shape wholly inside a mesh without
+crossing a triangle is found by the per-pair path only when another shape overlaps.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import coal
+import numpy as np
+
+from handsym import body as _body
+from handsym import functions
+from handsym.arrays import FINGER_SLICES
+from handsym.collision.core import (
+    Collider,
+    Distance,
+    _Piece,
+    _piece_distance,
+    _Shape,
+    _transform,
+)
+from handsym.collision.hand import _AXIS_STEPS, _hand_capsules, _palm_convex
+from handsym.collision.objects import object_collider
+from handsym.errors import InputError
+from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
+
+if TYPE_CHECKING:
+    from handsym.hand import Hand
+
+__all__ = ["HandObjectQuery"]
+
+#: the joints that move the palm's hull in the wrist frame (the ring and small CMC: the arch)
+_PALM_JOINTS = np.array([k for k, n in enumerate(JOINT_NAMES)
+                         if n.startswith(("ring_cmc", "small_cmc"))])
+
+
+def _rows():
+    """Per capsule of :func:`handsym.body.shape_names`: (frame index of p0, of p1) into the
+    stacked frames of all fingers, or (-1, base index) for a fixed metacarpal."""
+    out, start = [], 0
+    for f in FINGER_NAMES:
+        if f in _body.FIXED_METACARPALS:
+            out.append((-1, start))
+        for k, row in enumerate(FINGERS[f].dh, start=1):
+            if row.a is not None:
+                out.append((start + k - 1, start + k))
+        start += len(FINGERS[f].dh) + 1
+    return np.array(out)
+
+
+_ROWS = _rows()
+_MIRROR = np.array([-1.0, 1.0, 1.0])
+
+
+def _along_z(d, length):
+    """Rotations (n, 3, 3) taking z to the directions ``d`` (n, 3) of lengths ``length``
+    (n,) or their opposites (a capsule is symmetric end to end): the rotation about z x d
+    (Rodrigues), which is regular while d's z component is >= 0."""
+    z = d / length[:, None]
+    z = z * np.where(z[:, 2:] < 0.0, -1.0, 1.0)
+    vx, vy, c = -z[:, 1], z[:, 0], z[:, 2]
+    k = 1.0 / (1.0 + c)
+    kxy = k * vx * vy
+    return np.stack([1.0 - k * vy * vy, kxy, vy, kxy, 1.0 - k * vx * vx, -vx, -vy, vx, c],
+                    axis=1).reshape(-1, 3, 3)
+
+
+class HandObjectQuery:
+    """The nearest pair (signed distance, witness points, normal) between ``hand``'s body and
+    ``obj`` per posture, with the colliders built once (mm, the hand's world frame; the object
+    placed by ``pose``, ``world_T_object``, default the identity).
+
+    ``query.closest(q)`` (q (25,) rad) returns the :class:`Distance` that
+    ``hand_collider(hand, q).closest(object_collider(obj, pose))`` returns (shape names, the
+    distance to 1e-6 mm). The hand's wrist pose is read when the query is built."""
+
+    def __init__(self, hand: Hand, obj, pose=None):
+        self._hand = hand
+        self._target = object_collider(obj, pose)
+        self._mesh = any(p.mesh is not None for p in self._target._pieces)
+        self._caps = _hand_capsules(hand)
+        self._half = np.array([c.halfLength for c in self._caps])
+        self._radius = np.array([c.radius for c in self._caps])
+        self._names = _body.shape_names()
+        W = np.asarray(hand.wrist_pose, dtype=float)
+        self._W = W
+        self._palm_T = _transform(W[:3, :3], W[:3, 3])
+        self._params = [hand.model.parameters[f] for f in FINGER_NAMES]
+        # the fixed metacarpals' end points (wrist frame): their base frames do not move
+        frames = hand.frames(hand.neutral_posture)
+        p0, p1, _ = _body.segment_arrays(hand, frames)
+        # rows of the stacked world positions (the frames' origins, then the fixed
+        # metacarpals' two ends) each capsule runs between
+        K = int(_ROWS.max()) + 1
+        fixed = [k for k, (i0, _) in enumerate(_ROWS) if i0 < 0]
+        W3, w = W[:3, :3], W[:3, 3]
+        self._fixed_world = np.array([x @ W3.T + w for k in fixed for x in (p0[k], p1[k])])
+        self._i0, self._i1 = _ROWS[:, 0].copy(), _ROWS[:, 1].copy()
+        for j, k in enumerate(fixed):
+            self._i0[k], self._i1[k] = K + 2 * j, K + 2 * j + 1
+        self._length = 2.0 * self._half
+        self._reach = self._half + self._radius
+        self._hand_objs = [coal.CollisionObject(c, _transform(np.eye(3), np.zeros(3)))
+                           for c in self._caps]
+        self._palm_key = None
+        self._palm_obj = coal.CollisionObject(self._palm_geometry(hand.neutral_posture),
+                                              self._palm_T)
+        self._palm_set = self._palm_key
+        self._objects = coal.DynamicAABBTreeCollisionManager()
+        self._object_objs = [coal.CollisionObject(p.geometry, p.transform)
+                             for p in self._target._pieces]
+        for o in self._object_objs:
+            o.computeAABB()
+            self._objects.registerObject(o)
+        self._objects.setup()
+
+    def _palm_geometry(self, q):
+        """The palm's hull of posture ``q`` and its world vertices, centre, bounding radius
+        and lower bound of its distance to the object, rebuilt only when the ring or small
+        CMC angles change (the index and middle metacarpals are fixed)."""
+        key = np.asarray(q, dtype=float)[_PALM_JOINTS].tobytes()
+        if key != self._palm_key:
+            frames = self._hand.frames(q)
+            p0, p1, nrm = _body.segment_arrays(self._hand, frames)
+            verts = _body.palm_vertices(self._hand, p0, p1, nrm, frames["thumb"][0, :3, 3])
+            verts = verts @ self._W[:3, :3].T + self._W[:3, 3]
+            c = verts.mean(0)
+            r = float(np.linalg.norm(verts - c, axis=1).max())
+            t = self._target
+            with np.errstate(invalid="ignore"):
+                self._palm_gaps = np.linalg.norm(t._centers - c, axis=1) - r - t._radii
+            lb = float(self._palm_gaps.min())
+            self._palm_key = key
+            self._palm_cv = _palm_convex((verts - self._W[:3, 3]) @ self._W[:3, :3])
+            self._palm = (verts, c, r, lb)
+        return self._palm_cv
+
+    def _segments(self, q):
+        """Capsule end points p0, p1 (n, 3) of posture ``q`` in the world frame."""
+        F = [functions.evaluate(f"{f}_frames", q[FINGER_SLICES[f]], p)[0]
+             for f, p in zip(FINGER_NAMES, self._params)]
+        # each (4, 4k), column-major 4x4 blocks side by side: the origins are the columns
+        # 4j + 3 of rows 0..2
+        pos = np.concatenate([M[:3, 3::4] for M in F], axis=1).T
+        if self._hand.side == "left":
+            pos = pos * _MIRROR
+        P = np.concatenate([pos @ self._W[:3, :3].T + self._W[:3, 3], self._fixed_world])
+        return P[self._i0], P[self._i1]
+
+    def _pose(self, q):
+        """Capsule frames R (n, 3, 3), centres (n, 3), the lower bounds (n, m) of each
+        capsule's distance to each object piece (bounding balls) and the palm's bound."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (len(JOINT_NAMES),):
+            raise InputError(f"q must have shape ({len(JOINT_NAMES)},), got {q.shape}")
+        p0, p1 = self._segments(q)
+        R = _along_z(p1 - p0, self._length)
+        mid = (p0 + p1) / 2
+        t = self._target
+        g = mid[:, None, :] - t._centers[None]
+        gaps = np.sqrt((g * g).sum(-1)) - self._reach[:, None] - t._radii[None]
+        self._palm_geometry(q)
+        return R, mid, gaps
+
+    def _piece(self, k, R, mid) -> _Piece:
+        """Body shape k (the palm for k == n) as a placed piece of the per-pair path."""
+        if k == len(self._caps):
+            verts, c, r, _ = self._palm
+            return _Piece(self._palm_cv, self._palm_T, c, r, samples=(verts, 0.0))
+        cap = self._caps[k]
+        axes = mid[k] + (_AXIS_STEPS * self._half[k])[:, None] * R[k, :, 2]
+        return _Piece(cap, _transform(R[k], mid[k]), mid[k], self._reach[k],
+                      samples=(axes, cap.radius))
+
+    def _depth(self, k, R, mid, gaps) -> float:
+        """Body shape k's signed distance to the object by the per-pair path (coal per
+        piece; a mesh's own signed distance inside), pieces nearest by bound first."""
+        a = self._piece(k, R, mid)
+        t = self._target
+        g = self._palm_gaps if k == len(self._caps) else gaps[k]
+        best = np.inf
+        for j in np.argsort(g):
+            if g[j] >= best:
+                break
+            best = min(best, _piece_distance(a, t._pieces[j]))
+        return float(best)
+
+    def _nearest(self, q):
+        """(signed distance, body shape index, pose) of the nearest body shape."""
+        R, mid, gaps = self._pose(q)
+        lb = gaps.min(axis=1)
+        n = len(self._caps)
+        best, best_k = np.inf, None
+        for k in np.argsort(np.append(lb, self._palm[3])):
+            if (self._palm[3] if k == n else lb[k]) >= best:
+                break  # no farther shape can be nearer
+            if self._mesh:  # the mesh's own signed distance decides inside (per pair)
+                d = self._depth(k, R, mid, gaps)
+            else:
+                if k == n:
+                    o = self._palm_obj
+                    if self._palm_set != self._palm_key:
+                        o.setCollisionGeometry(self._palm_cv, True)
+                        self._palm_set = self._palm_key
+                else:
+                    o = self._hand_objs[k]
+                    o.setTransform(coal.Transform3s(R[k], mid[k]))
+                o.computeAABB()
+                cb = coal.DistanceCallBackDefault()
+                self._objects.distance(o, cb)  # one C++ call over the object's pieces
+                d = cb.data.result.min_distance
+                if d <= 0.0:  # overlapping: coal's callback stops at 0; the depth per pair
+                    d = self._depth(k, R, mid, gaps)
+            if d < best:
+                best, best_k = float(d), int(k)
+        return best, best_k, (R, mid)
+
+    def _piece_name(self, k) -> str:
+        return "palm" if k == len(self._caps) else self._names[k]
+
+    def distance(self, q) -> float:
+        """The signed distance (mm) of the nearest pair at posture ``q`` (25,) rad (no witness
+        points)."""
+        return self._nearest(q)[0]
+
+    def closest(self, q) -> Distance:
+        """The nearest (or deepest) pair of body shape and object part at posture ``q``, with
+        witness points and normal (of the per-pair path on the nearest body shape)."""
+        _, k, (R, mid) = self._nearest(q)
+        shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
+        return Collider([shape]).closest(self._target)
