@@ -44,6 +44,10 @@ Queries
     the given ``pairs``); :meth:`Collider.closest` the smallest. :func:`hand_object_distances`,
     :func:`self_distances` (finger–finger and finger–palm, without the pairs in
     :data:`SELF_EXCLUDED`) and :func:`hand_support_distance` are the common cases.
+    :class:`HandObjectQuery` ``(hand, obj, pose)`` is the nearest pair of one hand against one
+    object prepared once and asked per posture (``.closest(q)``, ``.distance(q)``): the same
+    answer as ``hand_collider(hand, q).closest(object_collider(obj, pose))``, without posing
+    every shape as a collider each time.
 
 Example (a plan's world frame: the object at its initial position)::
 
@@ -73,8 +77,9 @@ from handsym.collision.objects import (
     primitive_collider,
     support_collider,
 )
+from handsym.collision.query import HandObjectQuery
 
 __all__ = ["Distance", "Collider", "hand_collider", "SELF_EXCLUDED", "self_pairs", "self_distances",
            "self_allowance", "convex_geometry", "primitive_collider", "mesh_collider",
            "object_collider", "plane_collider", "initial_pose", "support_collider",
-           "hand_object_distances", "hand_support_distance"]
+           "hand_object_distances", "hand_support_distance", "HandObjectQuery"]

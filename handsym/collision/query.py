@@ -66,17 +66,29 @@ _ROWS = _rows()
 _MIRROR = np.array([-1.0, 1.0, 1.0])
 
 
-def _along_z(d, length):
-    """Rotations (n, 3, 3) taking z to the directions ``d`` (n, 3) of lengths ``length``
-    (n,) or their opposites (a capsule is symmetric end to end): the rotation about z x d
-    (Rodrigues), which is regular while d's z component is >= 0."""
-    z = d / length[:, None]
-    z = z * np.where(z[:, 2:] < 0.0, -1.0, 1.0)
-    vx, vy, c = -z[:, 1], z[:, 0], z[:, 2]
-    k = 1.0 / (1.0 + c)
-    kxy = k * vx * vy
-    return np.stack([1.0 - k * vy * vy, kxy, vy, kxy, 1.0 - k * vx * vx, -vx, -vy, vx, c],
-                    axis=1).reshape(-1, 3, 3)
+class _Rotations:
+    """``R[k]``: the rotation (3, 3) taking z to capsule k's axis ``d[k]`` (length
+    ``length[k]``) or its opposite (a capsule is symmetric end to end), computed when asked
+    (a query needs the few capsules near the object): the rotation about z x d (Rodrigues),
+    regular while d's z component is >= 0."""
+
+    __slots__ = ("_d", "_length", "_done")
+
+    def __init__(self, d, length):
+        self._d, self._length, self._done = d, length, {}
+
+    def __getitem__(self, k):
+        R = self._done.get(k)
+        if R is None:
+            x, y, z = (self._d[k] / self._length[k]).tolist()
+            if z < 0.0:
+                x, y, z = -x, -y, -z
+            vx, vy, c = -y, x, z
+            f = 1.0 / (1.0 + c)
+            R = self._done[k] = np.array([[1.0 - f * vy * vy, f * vx * vy, vy],
+                                          [f * vx * vy, 1.0 - f * vx * vx, -vx],
+                                          [-vy, vx, c]])
+        return R
 
 
 class HandObjectQuery:
@@ -162,13 +174,13 @@ class HandObjectQuery:
         return P[self._i0], P[self._i1]
 
     def _pose(self, q):
-        """Capsule frames R (n, 3, 3), centres (n, 3), the lower bounds (n, m) of each
+        """Capsule rotations R (``R[k]``, 3 × 3), centres (n, 3), the lower bounds (n, m) of each
         capsule's distance to each object piece (bounding balls) and the palm's bound."""
         q = np.asarray(q, dtype=float)
         if q.shape != (len(JOINT_NAMES),):
             raise InputError(f"q must have shape ({len(JOINT_NAMES)},), got {q.shape}")
         p0, p1 = self._segments(q)
-        R = _along_z(p1 - p0, self._length)
+        R = _Rotations(p1 - p0, self._length)
         mid = (p0 + p1) / 2
         t = self._target
         g = mid[:, None, :] - t._centers[None]
@@ -182,7 +194,7 @@ class HandObjectQuery:
             verts, c, r, _ = self._palm
             return _Piece(self._palm_cv, self._palm_T, c, r, samples=(verts, 0.0))
         cap = self._caps[k]
-        axes = mid[k] + (_AXIS_STEPS * self._half[k])[:, None] * R[k, :, 2]
+        axes = mid[k] + (_AXIS_STEPS * self._half[k])[:, None] * R[k][:, 2]
         return _Piece(cap, _transform(R[k], mid[k]), mid[k], self._reach[k],
                       samples=(axes, cap.radius))
 

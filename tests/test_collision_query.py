@@ -1,0 +1,77 @@
+"""The prepared hand–object query (``collision.HandObjectQuery``) against the per-pair path
+(``hand_collider(hand, q).closest(object_collider(obj, pose))``) over random postures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from handsym import Hand, collision
+from handsym.errors import InputError
+from handsym.grasp import load_object
+
+#: mm: how far the two may differ. Both are coal's distances between the same shapes (the
+#: palm's hull from the same vertices); a capsule's frame about its own axis differs (the
+#: query's rotation is another one taking z to the axis), which moves EPA's penetration depth
+#: by up to ~1e-5 mm (its tolerance), GJK's clearances by ~1e-12 mm.
+TOL = 1e-3
+
+
+def _scene(name, side, seed, away=0.0):
+    """A hand whose neutral fingertips' centroid sits at the object's centroid (moved
+    ``away`` mm in a random direction), turned and shifted at random; postures spread over
+    the joints' ranges around the neutral one."""
+    rng = np.random.default_rng(seed)
+    obj = load_object(name)
+    hand = Hand(side=side)
+    tips = hand.fingertips(hand.neutral_posture).mean(axis=0)
+    com = obj.center_of_mass
+    W = np.eye(4)
+    a = rng.uniform(-0.4, 0.4, 3)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    W[:3, :3] = np.linalg.qr(np.eye(3) + K)[0] * np.sign(np.diag(np.linalg.qr(np.eye(3) + K)[1]))
+    u = rng.normal(size=3)
+    W[:3, 3] = com - W[:3, :3] @ tips + rng.uniform(-15, 15, 3) + away * u / np.linalg.norm(u)
+    hand = hand.with_wrist_pose(W)
+    lo, hi = hand.joint_limits.T
+    Q = np.clip(hand.neutral_posture + rng.uniform(-0.5, 0.5, (40, 25)) * (hi - lo), lo, hi)
+    return hand, obj, Q
+
+
+@pytest.mark.parametrize("name,side", [("ball", "right"), ("joystick", "right"),
+                                       ("mug", "right"), ("mug", "left"),
+                                       ("mug_mesh", "right")])
+def test_query_equals_the_per_pair_path(name, side):
+    signs = set()
+    for away in (0.0, 70.0):
+        signs |= _compare(*_scene(name, side, len(name), away))
+    assert signs == {True, False}  # both apart and overlapping postures were compared
+
+
+def _compare(hand, obj, Q):
+    pose = np.eye(4)
+    query = collision.HandObjectQuery(hand, obj, pose)
+    target = collision.object_collider(obj, pose)
+    signs = set()
+    for q in Q:
+        want = collision.hand_collider(hand, q).closest(target)
+        got = query.closest(q)
+        assert abs(got.distance - want.distance) <= TOL
+        assert abs(query.distance(q) - want.distance) <= TOL
+        assert (got.shape_a, got.shape_b) == (want.shape_a, want.shape_b)
+        # witness points need not be unique (a capsule along a cylinder or a box's face touches
+        # along a line; deep inside, EPA's move with the capsule's frame by ~0.01 mm): apart,
+        # they are the distance apart along the same normal
+        if want.distance > 0:
+            assert np.isclose(np.linalg.norm(got.point_b - got.point_a), got.distance,
+                              atol=TOL)
+            assert got.normal @ want.normal > np.cos(np.radians(1.0))
+        signs.add(bool(want.distance < 0))
+    return signs
+
+
+def test_query_rejects_a_batch():
+    hand = Hand()
+    query = collision.HandObjectQuery(hand, load_object("ball"))
+    with pytest.raises(InputError, match="q must have shape"):
+        query.distance(np.zeros((2, 25)))
