@@ -64,6 +64,8 @@ def _rows():
 
 _ROWS = _rows()
 _MIRROR = np.array([-1.0, 1.0, 1.0])
+#: mm: how near the per-pair depth of a shape must be to the deepest contact's to be it
+_MATCH = 1e-3
 
 
 class _Rotations:
@@ -89,6 +91,16 @@ class _Rotations:
                                           [f * vx * vy, 1.0 - f * vx * vx, -vx],
                                           [-vy, vx, c]])
         return R
+
+    def all(self) -> np.ndarray:
+        """Every rotation (n, 3, 3) at once (the same formula, vectorised)."""
+        z = self._d / self._length[:, None]
+        z = z * np.where(z[:, 2:] < 0.0, -1.0, 1.0)
+        vx, vy, c = -z[:, 1], z[:, 0], z[:, 2]
+        f = 1.0 / (1.0 + c)
+        fxy = f * vx * vy
+        return np.stack([1.0 - f * vy * vy, fxy, vy, fxy, 1.0 - f * vx * vx, -vx, -vy, vx, c],
+                        axis=1).reshape(-1, 3, 3)
 
 
 class HandObjectQuery:
@@ -132,6 +144,11 @@ class HandObjectQuery:
         self._palm_obj = coal.CollisionObject(self._palm_geometry(hand.neutral_posture),
                                               self._palm_T)
         self._palm_set = self._palm_key
+        self._hands = coal.DynamicAABBTreeCollisionManager()
+        for o in self._hand_objs + [self._palm_obj]:
+            o.computeAABB()
+            self._hands.registerObject(o)
+        self._hands.setup()
         self._objects = coal.DynamicAABBTreeCollisionManager()
         self._object_objs = [coal.CollisionObject(p.geometry, p.transform)
                              for p in self._target._pieces]
@@ -183,8 +200,13 @@ class HandObjectQuery:
         R = _Rotations(p1 - p0, self._length)
         mid = (p0 + p1) / 2
         t = self._target
-        g = mid[:, None, :] - t._centers[None]
-        gaps = np.sqrt((g * g).sum(-1)) - self._reach[:, None] - t._radii[None]
+        # each capsule's axis segment to each piece's bounding ball: a lower bound of their
+        # distance, tighter than the capsule's own bounding ball for a long phalanx
+        d = p1 - p0
+        g = t._centers[None] - p0[:, None, :]  # (n, m, 3)
+        s = np.clip((g * d[:, None, :]).sum(-1) / (self._length ** 2)[:, None], 0.0, 1.0)
+        g -= s[..., None] * d[:, None, :]
+        gaps = np.sqrt((g * g).sum(-1)) - self._radius[:, None] - t._radii[None]
         self._palm_geometry(q)
         return R, mid, gaps
 
@@ -211,15 +233,29 @@ class HandObjectQuery:
             best = min(best, _piece_distance(a, t._pieces[j]))
         return float(best)
 
-    def _nearest(self, q):
+    def _nearest(self, q, collide: bool = True, shape: bool = True):
         """(signed distance, body shape index, pose) of the nearest body shape."""
         R, mid, gaps = self._pose(q)
         lb = gaps.min(axis=1)
         n = len(self._caps)
         best, best_k = np.inf, None
+        deepest = None
+        if collide and not self._mesh and (lb.min() < 0.0 or self._palm[3] < 0.0):
+            deepest = self._collide(R, mid)  # one C++ call: every overlapping pair's depth
+            if deepest is not None and not shape:
+                return deepest, None, (R, mid)
+            if deepest is not None:
+                # which shape it is, nearest bound first (the per-pair EPA agrees with the
+                # contact's to ~1e-5 mm)
+                best = deepest + _MATCH
         for k in np.argsort(np.append(lb, self._palm[3])):
             if (self._palm[3] if k == n else lb[k]) >= best:
                 break  # no farther shape can be nearer
+            if deepest is not None:
+                d = self._depth(k, R, mid, gaps)
+                if d <= best:
+                    return float(d), int(k), (R, mid)
+                continue
             if self._mesh:  # the mesh's own signed distance decides inside (per pair)
                 d = self._depth(k, R, mid, gaps)
             else:
@@ -239,7 +275,30 @@ class HandObjectQuery:
                     d = self._depth(k, R, mid, gaps)
             if d < best:
                 best, best_k = float(d), int(k)
+        if deepest is not None:  # no shape matched the contact's depth: search them all
+            return self._nearest(q, collide=False)
         return best, best_k, (R, mid)
+
+    def _collide(self, R, mid) -> float | None:
+        """Every body shape placed and collided with the object in one call of coal's
+        broadphase (contacts with their EPA depths): the deepest's signed distance (mm,
+        negative), or None when nothing overlaps."""
+        for o, Rk, mk in zip(self._hand_objs, R.all(), mid):
+            o.setTransform(coal.Transform3s(Rk, mk))
+            o.computeAABB()
+        if self._palm_set != self._palm_key:
+            self._palm_obj.setCollisionGeometry(self._palm_cv, True)
+            self._palm_set = self._palm_key
+        self._palm_obj.computeAABB()
+        self._hands.update()
+        cb = coal.CollisionCallBackDefault()
+        cb.data.request.num_max_contacts = 100000
+        cb.data.request.enable_contact = True
+        self._hands.collide(self._objects, cb)
+        contacts = cb.data.result.getContacts()
+        if not contacts:
+            return None
+        return float(min(c.penetration_depth for c in contacts))
 
     def _piece_name(self, k) -> str:
         return "palm" if k == len(self._caps) else self._names[k]
@@ -247,7 +306,7 @@ class HandObjectQuery:
     def distance(self, q) -> float:
         """The signed distance (mm) of the nearest pair at posture ``q`` (25,) rad (no witness
         points)."""
-        return self._nearest(q)[0]
+        return self._nearest(q, shape=False)[0]
 
     def closest(self, q) -> Distance:
         """The nearest (or deepest) pair of body shape and object part at posture ``q``, with
