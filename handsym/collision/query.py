@@ -1,18 +1,20 @@
 """One hand against one object, prepared once and queried per posture (see
-:mod:`handsym.collision`): coal's broadphase managers (``DynamicAABBTreeCollisionManager``)
-over the body's capsules and palm and over the object's pieces, built once; per posture only
-the capsules' transforms (and the palm's hull, when the ring or small CMC moves) are set and one
-C++ call finds the nearest pair.
+:mod:`handsym.collision`): the coal collision objects of the body's capsules and palm and coal's
+broadphase manager (``DynamicAABBTreeCollisionManager``) over the object's pieces are built
+once; per posture the capsule end points come from the generated frames in one pass, and coal
+is asked only about the shapes that can be nearest.
 
 The answer equals :meth:`Collider.closest` of ``hand_collider(hand, q)`` against
-``object_collider(obj, pose)`` (``tests/test_collision_query.py`` compares them over random
-postures): when the hand is clear of the object coal's broadphase distance with its default
-callback is the exact nearest pair (GJK between convex pieces, a mesh's BVH); when they
-overlap, that callback stops at the first colliding pair (distance 0, no depth), so the
-deepest penetration is measured by the per-pair path on the shapes whose bounding balls meet
-the object's, as :meth:`Collider.closest` does. A mesh part's "inside" comes from its own
-signed distance there too (a BVH is a surface): a hand shape wholly inside a mesh without
-crossing a triangle is found by the per-pair path only when another shape overlaps.
+``object_collider(obj, pose)`` (``tests/test_collision_query.py``: over random postures, to
+1e-3 mm, EPA's tolerance): shapes are taken in order of a lower bound of their distance (each
+capsule's axis segment to each piece's bounding ball; the palm's bounding ball). When a bound
+is negative, every shape is placed and collided with the object in one broadphase call whose
+contacts carry coal's EPA depths, the deepest of which is the answer (its shape found among the
+overlapping ones); when all are apart, each candidate shape is one broadphase distance call
+over the object's pieces, until the next bound exceeds the best. A mesh part goes through the
+per-pair path (its own signed distance decides inside; a BVH is a surface). coal's
+manager-against-manager *distance* with the default callback was tried for the clear case and
+missed the nearest pair (9.57 mm found, 0.11 mm true, on the ball at HL 190), so it is not used.
 """
 
 from __future__ import annotations
