@@ -90,10 +90,6 @@ def lateral_pinch(hand: Hand, obj, spec, part, fingers, side="right") -> HandGra
     obj_basis = np.column_stack([N, along, np.cross(N, along)])
     radial = np.array([1.0 if hand.side == "left" else -1.0, 0.0, 0.0])  # toward the thumb
     r_mid = segment_radius(hand, f, "middle")
-    e1, e2 = along, np.cross(N, along)
-    face_offsets = [a * e1 + b * e2 for a, b in sorted(
-        ((a, b) for a in (0.0, -5.0, 5.0, -9.0, 9.0) for b in (0.0, -5.0, 5.0, -9.0, 9.0)),
-        key=lambda ab: math.hypot(*ab))]
     what = (f"lateral pinch of the {part.name} between the thumb's fingertip and the radial "
             f"side of the {f}'s middle phalanx")
     last, tried, seen = "no posture where the thumb may reach", 0, None
@@ -128,35 +124,23 @@ def lateral_pinch(hand: Hand, obj, spec, part, fingers, side="right") -> HandGra
             tried += 1
             if tried > 30:
                 break
-            sol = None
-            for dp in face_offsets:  # X(u, v) first, then points of the bow's face round it
-                Pt = P0 + dp
-                if obj.signed_distance(Pt[None])[0] > 0.05:
-                    continue  # off the face
-                t = Tinv[:3, :3] @ pad_target(obj, hand, "thumb", Pt) + Tinv[:3, 3]
-                cand = solve_finger(hand, "thumb", t, tol=1e-2)
-                if cand.distance > 1e-2:
-                    continue
-                if enters(hand, obj, q, T, "thumb", cand.q) or not palmar_ok(
-                        hand, obj, q_with(hand, q, "thumb", cand.q), T, "thumb", Pt):
-                    cand = clear_solution(hand, obj, q, T, "thumb", t, cand, Pt)
-                if sol is None or not enters(hand, obj, q, T, "thumb", cand.q):
-                    sol = cand  # the first reached, or the first that stays out
-                if not enters(hand, obj, q, T, "thumb", cand.q):
-                    break
-            if sol is None:
-                last = "out of reach: thumb"
+            t = Tinv[:3, :3] @ pad_target(obj, hand, "thumb", P0) + Tinv[:3, 3]
+            sol = solve_finger(hand, "thumb", t, tol=1e-2)
+            if sol.distance > 1e-2:
+                last = f"out of reach: thumb {sol.distance:.1f} mm"
                 continue
+            sol = clear_solution(hand, obj, q, T, "thumb", t, sol, P0) if not (
+                not enters(hand, obj, q, T, "thumb", sol.q)
+                and palmar_ok(hand, obj, q_with(hand, q, "thumb", sol.q), T, "thumb", P0)) \
+                else sol
             qq = q_with(hand, q, "thumb", sol.q)
             try:
                 for g in FINGER_NAMES:
                     if g not in fingers:
                         qq = free_posture(hand, obj, qq, T, g)
-                # the contact is where the thumb's pulp touches the face (its side may touch
-                # before its end, on a face this small), not where its fingertip was aimed
-                thumb = segment_contact(obj, hand, qq, T, "thumb", "distal", None, side,
+                thumb = segment_contact(obj, hand, qq, T, "thumb", "distal", P0, side,
                                         tol=CONTACT_TOL)
-                side_c = segment_contact(obj, hand, qq, T, f, seg_c, None, side,
+                side_c = segment_contact(obj, hand, qq, T, f, seg_c, P1, side,
                                          face="radial", tol=CONTACT_TOL)
                 if thumb is None or side_c is None:
                     raise GraspError("the thumb's pad or the finger's side does not touch the "
