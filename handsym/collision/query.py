@@ -128,7 +128,7 @@ class HandObjectQuery:
         self._params = [hand.model.parameters[f] for f in FINGER_NAMES]
         # the fixed metacarpals' end points (wrist frame): their base frames do not move
         frames = hand.frames(hand.neutral_posture)
-        p0, p1, _ = _body.segment_arrays(hand, frames)
+        p0, p1, _ = _body.segment_arrays(hand.model, frames)
         # rows of the stacked world positions (the frames' origins, then the fixed
         # metacarpals' two ends) each capsule runs between
         K = int(_ROWS.max()) + 1
@@ -166,8 +166,8 @@ class HandObjectQuery:
         key = np.asarray(q, dtype=float)[_PALM_JOINTS].tobytes()
         if key != self._palm_key:
             frames = self._hand.frames(q)
-            p0, p1, nrm = _body.segment_arrays(self._hand, frames)
-            verts = _body.palm_vertices(self._hand, p0, p1, nrm, frames["thumb"][0, :3, 3])
+            p0, p1, nrm = _body.segment_arrays(self._hand.model, frames)
+            verts = _body.palm_vertices(self._hand.model, p0, p1, nrm, frames["thumb"][0, :3, 3])
             verts = verts @ self._W[:3, :3].T + self._W[:3, 3]
             c = verts.mean(0)
             r = float(np.linalg.norm(verts - c, axis=1).max())
