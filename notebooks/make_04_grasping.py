@@ -145,8 +145,8 @@ The decisions are the thesis's. With the body, two of the three grasps are made:
   outside it, under the handle (the thesis's skeleton fingers, lines, pass through it three
   abreast);
 * 6.6 is made as the thesis draws it;
-* 6.7 is refused for `opposition`: with all five pads on the top, the thumb does not oppose
-  the fingers.
+* 6.7 is made: the four fingers curled onto the top, the thumb's fingertip pulp on the rim
+  across from them (its pad's centre cannot face the top; docs/grasping.md, `spread`).
 
 Neither 6.5 nor 6.6 holds the mug in MuJoCo yet (the physics line of each explanation gives the
 drift; issue 13): the verdicts are shown, not hidden.
@@ -177,7 +177,8 @@ assert figs["6.5"].feasible and all(c.ok for c in figs["6.5"].checks)
 assert "index" in {c.finger for c in figs["6.5"].contacts}
 assert (figs["6.6"].part, figs["6.6"].action) == ("side", "PG")
 assert (figs["6.7"].part, figs["6.7"].action) == ("top", "PH4")
-assert figs["6.7"].reason == "opposition"
+assert figs["6.7"].feasible and all(c.ok for c in figs["6.7"].checks)
+assert "the thumb's fingertip pulp" in figs["6.7"].explanation
 p = figs["6.6"]
 assert p.feasible and p.reachable and p.q.shape == (25,)
 assert p.checks and all(c.ok for c in p.checks)
@@ -217,13 +218,15 @@ md("""
 HL/200. The thumb can oppose the index because the model reads Table 4.1's thumb CMC ab/ad range
 as -60..0° (docs/model.md).
 
-The grasp is refused for `reach`. The thesis puts the skeleton's fingertip on the ball. With a
-body the fingertip has to stay a pad radius (less 1 mm) outside it, and then the index's middle
-phalanx enters the 27.5 mm ball at every placement tried (the verdict: the index 0.5 mm short of
-the equator). The thesis's own index angles (Tables 6.2, 6.3) already lay the distal segment's
-centre line 1.1-1.7 mm inside the ball. The decision (PH2: ρ = 27.5 mm → two fingers and the
-thumb) is still the thesis's. The touch of the ball (TO, the index) is made and passes every
-check.
+The thesis's placement is not made: it puts the skeleton's fingertip on the ball. With a body
+the fingertip has to stay a pad radius (less 1 mm) outside it, and then the index cannot reach
+the equator from there (2.4 mm short), and where it does, its middle phalanx enters the ball.
+The thesis's own index angles (Tables 6.2, 6.3) already lay the distal segment's centre line
+1.1-1.7 mm inside the ball. A precision grasp of a ball needs pads that oppose, not the
+equator: the planner curls the index and ring until their pads meet the ball and puts the
+thumb's fingertip pulp across from them (docs/grasping.md, `sphere_precision`). The decision
+(PH2: ρ = 27.5 mm → two fingers and the thumb) is still the thesis's. The touch of the ball
+(TO, the index) is made and passes every check too.
 """)
 
 figure("""
@@ -232,15 +235,20 @@ gap = thumb_index_gap(hand)
 print(f"thumb to index, nearest over sampled postures: {gap:.1f} mm")
 assert gap < 5
 p = plan(hand, ball, "hold", strict=False)
-verdict(p)
+print(p.explanation)
 assert p.action == "PH2" and p.fingers == ("thumb", "index", "ring") and p.hands == 1
-assert p.reason == "reach"
+assert p.feasible and all(c.ok for c in p.checks)
+assert "not the thesis's placement" in p.explanation
+assert min(c.value for c in p.checks if c.name == "opposition") > 150
+plot_plan(p, ball, hand, title="ball, hold: PH2, the index and ring curled onto it, the thumb "
+          "across")
+plt.show()
 t = plan(hand, ball, "touch")
 print()
 print(t.explanation)
 assert t.feasible and (t.action, t.fingers) == ("TO", ("index",))
 assert t.checks and all(c.ok for c in t.checks)
-plot_plan(t, ball, hand, title="ball, touch: TO with the index (the hold, PH2, is refused)")
+plot_plan(t, ball, hand, title="ball, touch: TO with the index")
 plt.show()
 """)
 
