@@ -1,4 +1,5 @@
-"""Sphere precision grasp (Figures 6.2-6.3): fingertips on the sphere's equator."""
+"""Sphere precision grasp (Figures 6.2-6.3): fingertips on the sphere's equator at the
+thesis's placement, else the fingers curled onto the sphere with the thumb across from them."""
 
 from __future__ import annotations
 
@@ -30,9 +31,11 @@ def sphere_precision(hand: Hand, obj, spec, part, fingers, side="right") -> Hand
     The index sits at angle α from the wrist's +y axis (positive toward the ulna), the thumb
     opposite it, the other fingers spread evenly up to α + β; fingers not in the grasp keep
     the neutral posture. The thesis's placement comes first: the index target of Section 6.2
-    (scaled by HL / 200) with the file's α, β. If a finger cannot reach it, the nearest
-    placement (centre of the sphere in the wrist frame, then α) where every finger reaches
-    and nothing penetrates is used, and the notes say so.
+    (scaled by HL / 200) with the file's α, β. If that fails, the fingers are curled onto the
+    sphere wherever their pads meet it and the thumb goes across from them (the ``spread``
+    search: pads that oppose are what the grasp needs, not the equator); if that fails too,
+    the nearest equator placement (centre of the sphere in the wrist frame, then α) where every
+    finger reaches and nothing penetrates is used. The notes say which.
     """
     rho = float(part.shape.radius)
     a0 = math.radians(spec.options.get("alpha_deg", 0.0))

@@ -218,7 +218,7 @@ def thumb_tip_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 45.0
     return None
 
 
-def thumb_ok(hand, obj, q, T, qt, p) -> bool:
+def thumb_ok(hand: Hand, obj, q, T, qt, p) -> bool:
     """Thumb angles ``qt`` (the rest of ``q`` kept) with no thumb segment in the object, the
     contact at ``p`` on its pulp, the thumb clear of the fingers and palm, and of the support."""
     qq = q_with(hand, q, "thumb", qt)
