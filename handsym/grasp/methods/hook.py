@@ -42,22 +42,25 @@ def _about(axis, angle) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
 
 
-def _fit(hand, long, opening):
+def _fits(hand, long, opening):
     """How many of ``long`` (index first) fit side by side through a handle's opening (a half
     disc of radius ``opening`` against the wall, mm), their capsules' backs 0.3 mm off the wall
-    and their outermost one clear of the bar: (k, crossing phalanx, its radius), trying the
-    proximal phalanges, then the thinner middle ones; (0, None, 0) when none fits."""
+    and their outermost one clear of the bar: every (k, crossing phalanx, its radius) that
+    fits, most fingers first, the proximal phalanges before the thinner middle ones; empty
+    when none fits."""
     radii = body_model(hand.model).radii
+    out = []
     for k in range(len(long), 0, -1):
         for seg in ("proximal", "middle"):
             rho = max(radii[f][seg] for f in long[:k])
             a, h = rho + 0.3, (k - 1) * rho  # the outermost axis: a off the wall, h aside
             if math.hypot(a, h) + rho <= opening - 0.3:
-                return k, seg, rho
-    return 0, None, 0.0
+                out.append((k, seg, rho))
+    return out
 
 
-def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+def hook(hand: Hand, obj, spec, part, fingers, side="right", _fit_index: int = 0
+         ) -> HandGrasp:
     """Figure 6.5: drinking from a mug: the fingers through the handle's opening, curled round
     its bar, the thumb's pad on top of the handle.
 
@@ -110,7 +113,8 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                                           :3, 3] - mcp[0])) if "index" in long else 40.0
     opening = shape.major_radius - shape.minor_radius
     # how many fingers pass the opening (index first) and with which phalanx in it
-    k, seg, rho = _fit(hand, long, opening)
+    fits = _fits(hand, long, opening)
+    k, seg, rho = fits[_fit_index] if _fit_index < len(fits) else (0, None, 0.0)
     if not k:
         r = body_model(hand.model).radii[long[0]]
         raise GraspError(f"the {part.name}'s opening ({2 * opening:.0f} × {opening:.0f} mm) is "
@@ -186,8 +190,14 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                 f"centre, MCP joints {depth:.0f} mm before it), closed round the bar until "
                 f"contact{thumb}; touching: {', '.join(touching) or 'none'}")
         return HandGrasp(side, T, q, hg.contacts, (note,))
-    raise GraspError(f"no placement passes the fingers through the {part.name}'s opening "
+    exc = GraspError(f"no placement passes the fingers through the {part.name}'s opening "
                      f"({last})", "geometry", seen)
+    if _fit_index + 1 < len(fits):  # fewer fingers through it, or the other phalanx
+        try:
+            return hook(hand, obj, spec, part, fingers, side, _fit_index + 1)
+        except GraspError:
+            pass
+    raise exc
 
 
 METHOD = GraspMethod("hook", hook, fingertip_targets=False, shapes=("torus",))
