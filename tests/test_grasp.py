@@ -370,7 +370,7 @@ SIZES = ((165.0, 75.0), (190.0, 90.0), (215.0, 100.0))
 #: "What the body checks changed"; benchmarks/grasp_table.py prints the values)
 _EVERY = {(n, t) for n in library_names() for t in load_object(n).tasks}
 REFUSED = {
-    (165.0, 75.0): {("key", "turn"), ("mug", "drink")},
+    (165.0, 75.0): {("key", "turn")},
     (190.0, 90.0): {("key", "turn"), ("screwdriver", "turn")},
     (215.0, 100.0): {("key", "turn"), ("mug", "drink"), ("mug_mesh", "move"),
                      ("screwdriver", "turn")},

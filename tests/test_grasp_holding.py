@@ -50,9 +50,12 @@ NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the pa
         (215.0, "basketball", "hold"), (190.0, "mug", "drink"), (190.0, "mug", "move"),
         (215.0, "mug", "move"), (165.0, "mug_mesh", "move"), (190.0, "mug_mesh", "move"))},
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
-    # fingertip pulp by IK; the mug's thumb the same way): force closure, not held yet
+    # fingertip pulp by IK; the mug's thumb the same way; the hook with fewer fingers through
+    # the handle when those that fit cannot pass): not held yet
     (215.0, "ball", "hold"): "dropped under -x: 5.1 mm, 4.2 deg (the others held)",
     (165.0, "mug", "move"): "dropped under its weight: 104 mm, 105 deg",
+    (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 55 deg (one finger "
+                             "through the handle, as at HL 190)",
 }
 
 
