@@ -1,13 +1,16 @@
-"""Sphere precision grasp (Figures 6.2-6.3): fingertips on the sphere's equator."""
+"""Sphere precision grasp (Figures 6.2-6.3): fingertips on the sphere's equator at the
+thesis's placement, else the fingers curled onto the sphere with the thumb across from them."""
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from handsym.frames import mirror_points
 from handsym.grasp.methods.base import GraspMethod
+from handsym.grasp.methods.spread import spread
 from handsym.grasp.synthesis.body import tip_offset
 from handsym.grasp.synthesis.fingers import solve_tips, tip_grasp
 from handsym.grasp.synthesis.geometry import palm_normal, pose, rotation
@@ -28,9 +31,11 @@ def sphere_precision(hand: Hand, obj, spec, part, fingers, side="right") -> Hand
     The index sits at angle α from the wrist's +y axis (positive toward the ulna), the thumb
     opposite it, the other fingers spread evenly up to α + β; fingers not in the grasp keep
     the neutral posture. The thesis's placement comes first: the index target of Section 6.2
-    (scaled by HL / 200) with the file's α, β. If a finger cannot reach it, the nearest
-    placement (centre of the sphere in the wrist frame, then α) where every finger reaches
-    and nothing penetrates is used, and the notes say so.
+    (scaled by HL / 200) with the file's α, β. If that fails, the fingers are curled onto the
+    sphere wherever their pads meet it and the thumb goes across from them (the ``spread``
+    search: pads that oppose are what the grasp needs, not the equator); if that fails too,
+    the nearest equator placement (centre of the sphere in the wrist frame, then α) where every
+    finger reaches and nothing penetrates is used. The notes say which.
     """
     rho = float(part.shape.radius)
     a0 = math.radians(spec.options.get("alpha_deg", 0.0))
@@ -85,6 +90,24 @@ def sphere_precision(hand: Hand, obj, spec, part, fingers, side="right") -> Hand
         tried += 1
         if tried > 40:
             break
+        if tried == 2:
+            # The thesis's placement failed. What a precision grasp of a ball needs is pad
+            # contacts that oppose, not contacts on the equator: with a body the index's
+            # middle phalanx enters the ball when its pad is on the equator from above, and
+            # where it reaches the ring curls across the free middle finger. So next the
+            # fingers are curled until their pads meet the ball, wherever that is, the thumb
+            # across from them (the spread method's search), before the other equator
+            # placements (docs/grasping.md).
+            try:
+                hg = spread(hand, obj, spec, part, fingers, side)
+                return replace(hg, notes=(
+                    f"sphere precision grasp: ρ = {rho:g} mm, not the thesis's placement "
+                    f"(Section 6.2, the contacts on the equator: {last}); the fingers "
+                    "curled onto the ball where their pads meet it, the thumb across from "
+                    "them",) + hg.notes)
+            except GraspError as exc:
+                last = str(exc)
+                seen = exc.grasp or seen
         T = pose(R, part.shape.centroid - R @ c)
         targets = {f: R @ p + T[:3, 3] for f, p in targets_for(c, a, lat).items()}
         q, left = solve_tips(hand, T, targets, obj)
