@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import replace
 
 import numpy as np
 
@@ -12,20 +12,24 @@ from handsym.grasp.synthesis.body import (
     body_depths,
     object_normal,
     posed_arrays,
+    segment_contact,
     self_clearance,
     support_height,
 )
-from handsym.grasp.synthesis.curl import curl_onto, thumb_onto
+from handsym.grasp.synthesis.checks import CONTACT_TOL
+from handsym.grasp.synthesis.curl import curl_onto, thumb_onto, thumb_tip_onto
 from handsym.grasp.synthesis.fingers import cupped_tips, free_posture, tip_grasp
 from handsym.grasp.synthesis.geometry import palm_normal, pose, rotation
 from handsym.grasp.synthesis.reach import near_surface, workspace_cloud
 from handsym.grasp.synthesis.types import GraspError, HandGrasp
+from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
 
-if TYPE_CHECKING:
-    from handsym.hand import Hand
-
 __all__ = ["spread", "METHOD"]
+
+#: mm: a grasp whose fingertip contacts' centroid lies farther than this from the part's
+#: centroid across the fingers (the wrist's x) is tried once more with the palm moved by it
+RECENTRE_MM = 5.0
 
 
 def _palm_blocked(obj, hand, T) -> bool:
@@ -44,6 +48,42 @@ def _palm_blocked(obj, hand, T) -> bool:
 
 
 def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
+    """Fingertips on the surface around the part, the palm facing it (precision handling):
+    :func:`_spread`, then once more with the palm moved across the fingers by the offset of
+    the fingertip contacts' centroid from the part's centroid when it exceeds
+    :data:`RECENTRE_MM` (the fingers curl and fan unevenly: a two-hand hold of the
+    basketball had all eight contacts on one side of the ball, 28 mm off, and the squeeze
+    pushed the ball out of the other side); the recentred grasp if it is nearer centred with
+    every digit still touching."""
+    hg = _spread(hand, obj, spec, part, fingers, side)
+    off, placed = _off_centre(hg, part, fingers)
+    if abs(off) <= RECENTRE_MM:
+        return hg
+    try:  # the same placement but for the move across the fingers
+        again = _spread(hand, obj, spec, part, fingers, side,
+                        place=placed + np.array([off, 0.0, 0.0]))
+    except GraspError:
+        return hg
+    if abs(_off_centre(again, part, fingers)[0]) >= abs(off) or \
+            {c.finger for c in hg.contacts} - {c.finger for c in again.contacts}:
+        return hg  # no nearer centred, or a digit (the thumb) lost
+    return replace(again, notes=again.notes + (
+        f"palm moved {off:+.0f} mm across the fingers: their contacts centred on the "
+        f"{part.name}",))
+
+
+def _off_centre(hg, part, fingers) -> tuple[float, np.ndarray]:
+    """(offset mm, placed (3,) mm): the offset along the wrist's x (across the fingers) of the
+    fingertip contacts' centroid (not the thumb's) from the part's centroid, and where the
+    part's centroid is in the wrist's frame (the placement :func:`_spread` found)."""
+    R, t = hg.world_T_wrist[:3, :3], hg.world_T_wrist[:3, 3]
+    C = part.shape.centroid
+    P = [c.achieved for c in hg.contacts if c.finger != "thumb"]
+    off = float(R[:, 0] @ (np.mean(P, axis=0) - C)) if P else 0.0
+    return off, R.T @ (C - t)
+
+
+def _spread(hand: Hand, obj, spec, part, fingers, side="right", place=None) -> HandGrasp:
     """Fingertips on the surface around the part, the palm facing it (precision handling).
 
     The palm faces the grasp point ``X(u, v)`` with the part's centroid under the centroid
@@ -51,6 +91,8 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     ``palm_distance``) until every finger, curled from open until its body meets the part
     (:func:`~handsym.grasp.synthesis.curl.curl_onto`), touches it with its distal pad's
     palmar side, clear of the fingers placed before it, without any segment entering it.
+    ``place`` (3,) mm: the one placement to try, the part's centroid in the wrist's frame
+    (default: searched).
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
@@ -64,6 +106,8 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                     for dx in (0.0, -15.0, 15.0, -30.0, 30.0, -45.0, -60.0)
                     for dy in (0.0, -15.0, 15.0, -30.0, -45.0, -60.0)),
                    key=lambda c: abs(c[0] - d0) + abs(c[1]) + abs(c[2]))
+    if place is not None:  # T below puts the wrist-frame point (cx, cy, -d) on C
+        cx, cy, cands = place[0], place[1], [(-place[2], 0.0, 0.0)]
     clouds = {f: workspace_cloud(hand, f) for f in fingers}
     # the fingers from the index out, each fanned, then the thumb opposite them
     order = [f for f in FINGER_NAMES if f in fingers]
@@ -95,13 +139,16 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             q = got[0]
             targets[f] = got[1].achieved
             placed.append(f)
-        thumb = ""
+        thumb = pulp = ""
         if "thumb" in fingers and not missing:
             # the thumb's pad across the part from the fingers' (opposition): within 105° of
             # their normals' opposite, at least the opposition check's 60° plus 15°
             against = -np.mean([object_normal(obj, p) for p in targets.values()], axis=0) \
                 if targets else -N
-            qt = thumb_onto(hand, obj, part, q, T, against / np.linalg.norm(against), 105.0)
+            against = against / np.linalg.norm(against)
+            qt, at_tip = thumb_onto(hand, obj, part, q, T, against, 105.0), False
+            if qt is None:  # the pad's centre cannot face it: the pulp at the fingertip
+                qt, at_tip = thumb_tip_onto(hand, obj, part, q, T, against), True
             if qt is None:  # left clear; the opposition check (one hand) says what it lacks
                 q = free_posture(hand, obj, q, T, "thumb")
                 thumb = "; the thumb finds no pad contact, it is kept clear"
@@ -109,6 +156,11 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                 q = qt
                 tip = T[:3, :3] @ hand.fingertip("thumb", q) + T[:3, 3]
                 targets["thumb"] = part.shape.closest_point(tip)
+                if at_tip:  # where the pulp touches (its side may touch before its end)
+                    c = segment_contact(obj, hand, q, T, "thumb", "distal", None, side,
+                                        tol=CONTACT_TOL)
+                    targets["thumb"] = targets["thumb"] if c is None else c.achieved
+                    pulp = "; the thumb's fingertip pulp on the part"
         if missing:
             last = GraspError(f"the {missing[0]} finds no pad contact on the {part.name} with "
                               f"the palm {d:g} mm from its centre", "reach")
@@ -116,7 +168,7 @@ def spread(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         try:
             hg = tip_grasp(hand, obj, q, T, targets, side,
                            (f"fingertips curled onto the {part.name}; palm {d:g} mm from "
-                            f"its centre{thumb}",))
+                            f"its centre{thumb}{pulp}",))
         except GraspError as exc:
             last, seen = exc, exc.grasp or seen
             continue
