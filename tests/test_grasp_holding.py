@@ -168,30 +168,3 @@ def test_the_planner_prefers_a_grasp_that_holds(planned):
     assert kept.explanation.splitlines()[-1].startswith("ranking: no alternative grasp holds")
     assert prefer_holding(holds, lambda: pytest.fail("alternatives made for a plan that holds"))
 
-
-def test_a_dropped_plans_alternatives_are_planned_at_their_own_sites(monkeypatch):
-    """When the chosen grasp drops, each alternative of its kind is planned at its object
-    file's site only (the site search is the chosen grasp's; a refusal costs one method run),
-    then ranked and gated. The physics check is replaced by one that drops everything: the
-    joystick's pull (its file's site) and its push (the alternative, a power grasp too)."""
-    from dataclasses import replace
-    from types import SimpleNamespace
-
-    from handsym import Hand
-    from handsym.grasp import assess, plan, planner
-
-    searched = []
-    real = planner.find_grasp
-
-    def find_grasp(hand, obj, spec, *args, **kw):
-        searched.append((spec.name, kw.get("max_sites", "default")))
-        return real(hand, obj, spec, *args, **kw)
-
-    monkeypatch.setattr(planner, "find_grasp", find_grasp)
-    monkeypatch.setattr(assess, "verify", lambda p, verdict_only=True: replace(
-        p, physics=SimpleNamespace(held=False)))
-    p = plan(Hand(), LIBRARY["joystick"], "pull")
-    assert searched == [("pull", "default"), ("push", 0)]
-    assert p.grasp == "pull" and p.verified is False
-    assert p.explanation.splitlines()[-1].startswith(
-        "ranking: no alternative grasp holds either: push (score ")

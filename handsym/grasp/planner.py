@@ -204,7 +204,7 @@ def _translate(T, t):
 
 
 def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool = True,
-         verify: bool = True, _grasp: str | None = None, _max_sites: int | None = None,
+         verify: bool = True, _grasp: str | None = None,
          **attributes) -> Plan:
     """Plan the grasp of ``obj`` (a :class:`GraspObject` or a library name) for ``task``.
 
@@ -229,9 +229,6 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     chosen grasp drops the object, the object's other grasps of the same kind are planned,
     ranked by quality (:func:`.assess.score`) and gated in that order; the first that holds is
     the plan (the explanation names the grasps tried), else the chosen grasp with its verdict.
-    An alternative is planned at its object file's site only (or, without one, the first site
-    the planner finds): the search over other sites (:func:`.sites.find_grasp`, one method run
-    per site) is the chosen grasp's, and a grasp refused at its own site is not searched for.
 
     """
     if isinstance(obj, str):
@@ -306,7 +303,6 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
         try:
             hg, cs, site = find_grasp(
                 h, obj, s, part, fingers, method, side=h.side, needs_opposition=opposed,
-                **({} if _max_sites is None else {"max_sites": _max_sites}),
                 site_ok=lambda c: (_stability(obj, c, part, action) is None
                                    or _stability(obj, c, part, action).stays))
         except GraspError as exc:
@@ -395,15 +391,13 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
         from handsym.grasp import assess
 
         def alternatives():
-            # the object's other grasps of the same kind, for the case the chosen one drops,
-            # each at its own site: a refusal costs one method run, not one per site searched
+            # the object's other grasps of the same kind, for the case the chosen one drops
             for g2 in candidates:
                 if g2 == g:
                     continue
-                own = obj.grasps[g2].at is not None and obj.grasps[g2].fingers_along is not None
                 try:
                     yield plan(hand, obj, task, place_wrist=place_wrist, verify=False,
-                               _grasp=g2, _max_sites=0 if own else 1, **attributes)
+                               _grasp=g2, **attributes)
                 except GraspError:
                     continue
 
