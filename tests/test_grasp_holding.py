@@ -56,7 +56,9 @@ NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the pa
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
     # fingertip pulp by IK; the mug's thumb the same way; the hook with fewer fingers through
     # the handle when those that fit cannot pass): not held yet
-    (215.0, "ball", "hold"): "dropped under -x: 5.1 mm, 4.2 deg (the others held)",
+    # (the 215 ball held once spread recentred its palm; at 190 the recentred grasp, 13 mm
+    # across the fingers, turns 0.8 deg past the limit under +z)
+    (190.0, "ball", "hold"): "dropped under +z: 1.9 mm, 5.8 deg (the others held)",
     (165.0, "mug", "move"): "dropped under its weight: 104 mm, 105 deg",
     (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 55 deg (one finger "
                              "through the handle, as at HL 190)",
