@@ -173,9 +173,12 @@ class GraspObject:
             total += p.shape.inertia(m) + m * (d @ d * np.eye(3) - np.outer(d, d))
         return total
 
-    def signed_distance(self, p) -> np.ndarray:
-        """Signed distance (mm) of object-frame points (..., 3) to the whole object."""
-        return np.min([part.shape.signed_distance(p) for part in self.parts.values()], axis=0)
+    def signed_distance(self, p, bound: float = np.inf) -> np.ndarray:
+        """Signed distance (mm) of object-frame points (..., 3) to the whole object; points
+        farther than ``bound`` from a mesh part may get ±``bound`` for it (see
+        :meth:`~handsym.grasp.shapes.Primitive.signed_distance`)."""
+        return np.min([part.shape.signed_distance(p, bound=bound)
+                       for part in self.parts.values()], axis=0)
 
     def summary(self) -> str:
         return (f"{self.name}: {self.description} | parts {', '.join(self.parts)} | tasks "

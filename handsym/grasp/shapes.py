@@ -90,8 +90,10 @@ class Primitive:
                              "(|X_u × X_v| = 0, eq. 5.1)")
         return self.epsilon * n / norm
 
-    def signed_distance(self, p) -> np.ndarray:
-        """Signed distance (mm) of points (..., 3) from the surface: negative inside."""
+    def signed_distance(self, p, bound: float = np.inf) -> np.ndarray:
+        """Signed distance (mm) of points (..., 3) from the surface: negative inside.
+        ``bound``: the caller needs distances only up to it (a mesh then answers ±bound for
+        points farther away, which is cheaper); the exact primitives ignore it."""
         return self._local_sdf(self._to_local(p))
 
     def closest_point(self, p, iterations: int = 3) -> np.ndarray:

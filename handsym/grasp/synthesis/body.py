@@ -72,6 +72,10 @@ def chain_segments(hand: Hand, frames, finger, start: int = 0):
     return out
 
 
+#: mm beyond a capsule's radius up to which :func:`chain_clearance` is exact
+CLEARANCE_BOUND = 10.0
+
+
 def _axis_points(p0, p1, n=AXIS_SAMPLES):
     s = np.linspace(0.0, 1.0, n)
     return p0[..., None, :] + s[:, None] * (p1 - p0)[..., None, :]  # (…, n, 3)
@@ -79,12 +83,16 @@ def _axis_points(p0, p1, n=AXIS_SAMPLES):
 
 def chain_clearance(obj, hand: Hand, Q, T, finger, start: int = 0) -> np.ndarray:
     """(N,) per posture of ``Q`` (N, 25): the smallest clearance (mm, negative inside) between
-    the object and ``finger``'s capsules beyond D-H frame ``start``; ``T`` the wrist's pose."""
+    the object and ``finger``'s capsules beyond D-H frame ``start``; ``T`` the wrist's pose.
+    Exact up to ``CLEARANCE_BOUND`` mm; a chain farther from a mesh than that may read as
+    exactly that far (its callers ask only whether it touches or enters)."""
     fr = hand.frames(Q)[finger]
     fr = np.einsum("ij,...jk->...ik", T, fr)
     out = np.full(len(Q), np.inf)
     for _, p0, p1, r, _ in chain_segments(hand, fr, finger, start):
-        d = obj.signed_distance(_axis_points(p0, p1)).min(axis=-1) - r
+        # a bound beyond the radius keeps the sign of every clearance and spares the mesh's
+        # k-d tree the far queries (most of a finger's closing path is far from the part)
+        d = obj.signed_distance(_axis_points(p0, p1), bound=r + CLEARANCE_BOUND).min(axis=-1) - r
         out = np.minimum(out, d)
     return out
 
