@@ -1,11 +1,9 @@
-"""Task-oriented grasping (thesis Chapters 5-6): objects, decision, rules, stability, synthesis."""
+"""Task-oriented grasping (thesis Chapters 5-6): objects, decision, rules, shapes, stability
+(the plans themselves: tests/test_grasp_plans.py)."""
 
 from __future__ import annotations
 
-import dataclasses
-import functools
 import itertools
-import json
 import math
 
 import numpy as np
@@ -23,26 +21,14 @@ from handsym.grasp import (
     load_object,
     plan,
 )
-from handsym.grasp.decision import ATTRIBUTES, fit, fit_perceptron, hardlim, satlins
+from handsym.grasp.decision import fit, fit_perceptron, hardlim, satlins
 from handsym.grasp.object_types import GRAVITY
 from handsym.grasp.objects import parse_object
 from handsym.grasp.shapes import Box, Cylinder, Sphere, Torus, frame_from_axis
 from handsym.grasp.stability import classify_equilibrium, tipping_check
-from handsym.model import FINGER_NAMES, FINGERS
+from handsym.model import FINGER_NAMES
 
 HAND = Hand()
-# the MuJoCo check of issue 13 (plan's verify=True) is tested in its own module; these tests
-# are about the synthesis and the body checks
-plan = functools.partial(plan, verify=False)
-
-
-def table_q1_hand(hand=HAND):
-    """A user-built hand with the thumb's CMC ab/ad range as Table 4.1 prints it, 0..60 deg
-    (the model reads it as -60..0 deg, docs/model.md): its thumb cannot oppose the fingers."""
-    lim = np.array(hand.joint_limits)
-    lim[0] = [-lim[0, 1], -lim[0, 0]]
-    lim.setflags(write=False)
-    return Hand.from_model(dataclasses.replace(hand.model, joint_limits=lim))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -285,6 +271,14 @@ def test_good_file_parses():
 # Stability (Section 5.5)
 # ---------------------------------------------------------------------------------------------
 
+def test_hook_needs_a_handle(tmp_path):
+    path = tmp_path / "cup.toml"
+    path.write_text(GOOD.replace('method = "wrap"', 'method = "hook"'))
+    with pytest.raises(GraspError, match="hook grasp goes through a handle's opening: the "
+                                         "body is a cylinder, not a torus"):
+        plan(HAND, load_object(path), "drink", verify=False)
+
+
 def test_classify_equilibrium():
     assert classify_equilibrium(lambda s: 1 - math.cos(s), 0.0) == "stable"
     assert classify_equilibrium(lambda s: math.cos(s), 0.0) == "unstable"
@@ -308,435 +302,10 @@ def test_tipping_of_a_tall_bottle():
 
 
 def test_touching_the_bottle_top_is_refused():
-    p = plan(HAND, "bottle", "touch")
+    p = plan(HAND, "bottle", "touch", verify=False)
     assert p.action == "TO" and p.part == "body"
     assert "refused" in p.explanation and "tips over" in p.explanation
     assert p.stability is not None and p.stability.stays
-
-
-# ---------------------------------------------------------------------------------------------
-# Synthesis and the plan
-# ---------------------------------------------------------------------------------------------
-
-def _axis_clearance(obj, P0, P1, r, n=60):
-    """Independent: the object's signed distance along a capsule's axis less its radius."""
-    s = np.linspace(0.0, 1.0, n)[:, None]
-    return float(obj.signed_distance(P0 + s * (P1 - P0)).min() - r)
-
-
-def _check_plan_geometry(p, obj, hand):
-    """Independent checks of a reachable plan: angles in limits, every check passed, contacts
-    on the surface and on the pads (the capsule's axis one radius less the compression from
-    them, on the segment's palmar side), no capsule inside the object beyond its pad."""
-    from handsym.body import body_model
-
-    assert p.reachable and p.feasible and p.q.shape == (25,)
-    assert p.checks and all(c.ok for c in p.checks), [str(c) for c in p.checks if not c.ok]
-    assert {"penetration", "finger-finger", "finger-palm", "contacts", "joint limits"} <= \
-        {c.name for c in p.checks}
-    radii = body_model(hand.model).radii
-    for hg in p.hand_grasps:
-        lim = hand.joint_limits
-        assert np.all(hg.q >= lim[:, 0] - 1e-9) and np.all(hg.q <= lim[:, 1] + 1e-9)
-        h = hand if hg.side == hand.side else Hand.from_model(
-            dataclasses.replace(hand.model, side=hg.side))
-        h = h.with_wrist_pose(hg.world_T_wrist)
-        caps = {c.name: c for c in h.body(hg.q, frame="world").capsules}
-        assert hg.contacts
-        # a mesh part's distance and closest point come from surface samples 0.5 mm apart,
-        # accurate to about 0.2 mm (handsym.grasp.meshes.MeshSolid.signed_distance)
-        tol = 0.3 + (0.2 if any(p.shape.kind == "mesh" for p in obj.parts.values()) else 0.0)
-        for c in hg.contacts:
-            local = c.achieved - obj.initial_position
-            assert abs(float(obj.signed_distance(local))) < 0.5, (c.finger, c.segment)
-            assert c.distance < 0.5 and 0.0 <= c.depth <= 2.0 + 1e-9
-            # the pad: the segment's axis (FK) lies its radius less the compression away
-            cap = caps[f"{c.finger}_{c.segment}"]
-            s = np.linspace(0, 1, 2001)[:, None]
-            axis = cap.p0 + s * (cap.p1 - cap.p0)
-            d = np.linalg.norm(axis - c.achieved, axis=1).min()
-            assert abs(d - (radii[c.finger][c.segment] - c.depth)) < tol, (c.finger, d)
-            assert c.face_deg <= 75.0
-        for name, cap in caps.items():
-            seg = name.split("_", 1)[1]
-            allowed = 2.0 if seg == "distal" else 0.5
-            P0, P1 = cap.p0 - obj.initial_position, cap.p1 - obj.initial_position
-            assert _axis_clearance(obj, P0, P1, cap.r0) > -allowed - 0.05, name
-
-
-SIZES = ((165.0, 75.0), (190.0, 90.0), (215.0, 100.0))
-#: (object, task) that plan with every check passed, per hand size (HL, HB); the others are
-#: refused with a countable reason and their nearest grasp's measured checks (docs/grasping.md,
-#: "What the body checks changed"; benchmarks/grasp_table.py prints the values)
-_EVERY = {(n, t) for n in library_names() for t in load_object(n).tasks}
-REFUSED = {
-    (165.0, 75.0): {("key", "turn")},
-    (190.0, 90.0): {("key", "turn"), ("screwdriver", "turn")},
-    (215.0, 100.0): {("key", "turn"), ("mug", "drink"), ("mug_mesh", "move"),
-                     ("screwdriver", "turn")},
-}
-PLANS = _EVERY - REFUSED[(190.0, 90.0)]
-#: the cases that plan in a few seconds (the fast tier); the rest are marked slow
-_QUICK = {("ball", "touch"), ("bottle", "move"), ("bottle", "touch"), ("door_handle", "pull"),
-          ("joystick", "pull"), ("joystick", "push"), ("mug", "move")}
-CASES = [pytest.param(n, t, marks=() if (n, t) in _QUICK else (pytest.mark.slow,))
-         for n, t in sorted(_EVERY)]
-
-
-@pytest.mark.parametrize("obj,task", CASES)
-def test_every_library_grasp(planned, obj, task):
-    """HL 190, HB 90: every case in PLANS plans and passes every check (geometry re-measured
-    here); the others are refusals with a countable reason and measured checks. (The plans,
-    ``strict=False``, are shared with test_grasp_holding: tests/conftest.py ``planned``.)"""
-    from handsym.grasp.checks import REASONS
-
-    hand, p = planned(obj, task)
-    if (obj, task) not in PLANS:
-        assert not p.feasible and p.reason in REASONS and "verdict:" in p.explanation
-        return
-    assert p.feasible, p.explanation.splitlines()[-1]
-    assert p.action and p.fingers and p.explanation.count("\n") >= 5
-    assert "checks: " in p.explanation
-    _check_plan_geometry(p, load_object(obj), hand)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("hl,hb,obj,task", [(hl, hb, n, t) for hl, hb in SIZES
-                                            if (hl, hb) != (190.0, 90.0) for n, t in
-                                            sorted(_EVERY)])
-def test_hand_sizes_give_plans_or_countable_verdicts(planned, hl, hb, obj, task):
-    """Every library case for the small and the large hand: a plan that passes every check
-    (the geometry re-measured), or a verdict (``feasible=False``) whose reason is one of the
-    codes a study can count; which is which is stated in REFUSED."""
-    from handsym.grasp.checks import REASONS
-
-    hand, p = planned(obj, task, hl, hb)
-    assert p.feasible == ((obj, task) not in REFUSED[(hl, hb)]), \
-        p.explanation.splitlines()[-1]
-    if p.feasible:
-        _check_plan_geometry(p, load_object(obj), hand)
-    else:
-        assert p.reason in REASONS and p.q is None and "verdict:" in p.explanation
-
-
-@pytest.mark.slow
-@pytest.mark.plan("key", "turn")
-def test_a_refusal_shows_its_measured_checks(planned):
-    """A refused plan lists its nearest grasp's checks with their values, the failing ones
-    among them (the key's lateral pinch at HL 190: the thumb's pad cannot reach the bow)."""
-    _, p = planned("key", "turn")
-    assert not p.feasible
-    names = {c.name for c in p.checks}
-    assert {"penetration", "finger-finger", "contacts", "joint limits"} <= names
-    assert any(not c.ok for c in p.checks) and all(
-        c.value is None or math.isfinite(c.value) for c in p.checks)
-    assert p.to_dict()["checks"] and p.to_dict()["feasible"] is False
-
-
-@pytest.mark.slow
-@pytest.mark.plan("basketball", "hold")
-def test_two_hands_oppose_each_other(planned):
-    """The basketball between two hands: per hand no thumb opposition is asked; the hands'
-    mean contact normals are at least 60° apart (measured here from the contacts)."""
-    _, p = planned("basketball", "hold")
-    assert p.feasible and p.hands == 2
-    both = [c for c in p.checks if c.name == "opposition"]
-    assert len(both) == 1 and both[0].side == "both" and both[0].ok
-    a, b = (np.mean([c.normal for c in hg.contacts], axis=0) for hg in p.hand_grasps)
-    ang = math.degrees(math.acos(a @ b / np.linalg.norm(a) / np.linalg.norm(b)))
-    assert ang == pytest.approx(both[0].value, abs=1e-6) and ang >= 60.0
-
-
-@pytest.mark.slow
-@pytest.mark.plan("mug", "drink")
-def test_mug_handle_takes_the_fingers_that_fit(planned):
-    """HL 190: the mug's hook passes the fingers that fit its 44 × 22 mm opening and curls the
-    others outside it; every finger through it crosses the opening (independent test)."""
-    from handsym.grasp.methods.hook import _in_opening
-    from handsym.grasp.synthesis.geometry import chains, phalanges, sample_chain
-
-    hand, p = planned("mug", "drink")
-    assert p.feasible and p.part == "handle"
-    obj = load_object("mug")
-    shape = obj.parts["handle"].shape
-    hg = p.hand_grasps[0]
-    W = np.eye(4)
-    W[:3, 3] = -obj.initial_position
-    P = chains(hand, hg.q, (W @ hg.world_T_wrist))
-    through = [f for f in ("index", "middle", "ring") if _in_opening(
-        shape, sample_chain(phalanges(P[f], f, ("proximal", "middle")))).any()]
-    assert through and through == ["index", "middle", "ring"][:len(through)]
-    if len(through) < 3:
-        assert "fit the opening" in p.explanation
-
-
-def test_a_failed_check_is_an_error_or_a_verdict_never_a_success():
-    """A plan whose grasp fails a check is a GraspError with a reason, or with strict=False
-    a plan that says it is not feasible and why."""
-    from handsym.grasp.checks import REASONS
-
-    hand = table_q1_hand()  # a quick refusal: its thumb cannot oppose
-    with pytest.raises(GraspError) as info:
-        plan(hand, "key", "turn")
-    assert info.value.reason in REASONS
-    p = plan(hand, "key", "turn", strict=False)
-    assert not p.feasible and p.reason == info.value.reason and p.q is None
-    assert p.to_dict()["feasible"] is False and p.to_dict()["reason"] == p.reason
-
-
-def test_a_thumb_that_cannot_oppose_is_refused_clearly():
-    hand = table_q1_hand()
-    Q = hand.random_postures(3000, rng=0)
-    T = hand.fingertips(Q)
-    gap = np.linalg.norm(T[:, None, 0] - T[None, ::3, 1], axis=2).min()
-    assert gap > 30.0  # independent: this thumb's fingertip stays far from the index's
-    for name, task in (("ball", "hold"), ("key", "turn")):
-        with pytest.raises(GraspError, match="cannot oppose the fingers") as info:
-            plan(hand, name, task)
-        assert "joint limits" in str(info.value) and info.value.reason == "opposition"
-
-
-def _wrap_grasp():
-    """The bottle's power grasp (object frame) and its checks."""
-    from handsym.grasp.checks import check_grasp_body
-
-    obj = load_object("bottle")
-    p = plan(HAND, obj, "move")
-    W = np.eye(4)
-    W[:3, 3] = -obj.initial_position
-    hg = p.hand_grasps[0].moved(W)
-    return obj, hg, check_grasp_body(obj, HAND, hg, needs_opposition=True)
-
-
-def test_crossed_fingers_are_detected():
-    """The index and middle finger turned toward each other to their ab/ad limits, straight:
-    their skeletons cross (independent FK) and the checks fail."""
-    from handsym.grasp.checks import check_grasp_body
-
-    obj, hg, checks = _wrap_grasp()
-    assert all(c.ok for c in checks)
-    q = np.array(hg.q)
-    lim = HAND.joint_limits
-    ji, jm = (FINGER_NAMES.index("index"), FINGER_NAMES.index("middle"))
-    i_abd = FINGERS["index"].joint_indices[0]
-    m_abd = FINGERS["middle"].joint_indices[0]
-    q[i_abd], q[m_abd] = lim[i_abd, 0], lim[m_abd, 1]
-    for f in ("index", "middle"):  # straight, so that they cross rather than curl
-        for j in FINGERS[f].joint_indices[1:]:
-            q[j] = 0.0
-    P = HAND.joint_positions(q)
-    s = np.linspace(0, 1, 200)[:, None]
-    seg = lambda A: np.concatenate([A[k] + s * (A[k + 1] - A[k]) for k in range(len(A) - 1)])  # noqa: E731
-    gap = np.linalg.norm(seg(P["index"])[:, None] - seg(P["middle"])[None], axis=2).min()
-    assert gap < 1.0, gap  # independent: the skeletons meet (the fingers ~19 mm thick)
-    crossed = dataclasses.replace(hg, q=q)
-    bad = {c.name for c in check_grasp_body(obj, HAND, crossed) if not c.ok}
-    assert bad & {"finger-finger", "finger order"}, bad
-    assert (ji, jm) == (1, 2)
-
-
-def test_a_thumb_alongside_the_fingers_is_detected():
-    """Contacts whose thumb normal lies along the fingers' (a thumb laid along a glass
-    beside them): the opposition check fails with the angle computed here."""
-    from handsym.grasp.checks import OPPOSITION_DEG, check_grasp_body
-
-    obj, hg, checks = _wrap_grasp()
-    opp = [c for c in checks if c.name == "opposition"][0]
-    fingers = [c for c in hg.contacts if c.finger != "thumb"]
-    mean = np.mean([c.normal for c in fingers], axis=0)
-    thumb = [dataclasses.replace(c, normal=mean / np.linalg.norm(mean)) for c in hg.contacts
-             if c.finger == "thumb"]
-    beside = dataclasses.replace(hg, contacts=tuple(thumb + fingers))
-    got = [c for c in check_grasp_body(obj, HAND, beside, needs_opposition=True)
-           if c.name == "opposition"][0]
-    assert not got.ok and got.value == pytest.approx(0.0, abs=1e-6)
-    # the plan's own thumb: the angle between its normal and the fingers' mean, by hand
-    tn = np.mean([c.normal for c in hg.contacts if c.finger == "thumb"], axis=0)
-    ang = math.degrees(math.acos(tn @ mean / np.linalg.norm(tn) / np.linalg.norm(mean)))
-    assert opp.ok and opp.value == pytest.approx(ang, abs=1e-6) and ang >= OPPOSITION_DEG
-
-
-def test_nothing_through_the_table():
-    """The same grasp lowered 60 mm: the support check measures the drop (the lowest body
-    point computed here by FK) and fails."""
-    from handsym.grasp.checks import check_grasp_body
-
-    obj, hg, _ = _wrap_grasp()
-    table = (np.zeros(3), np.array([0.0, 0.0, 1.0]))
-    ok = [c for c in check_grasp_body(obj, HAND, hg, support=table) if c.name == "support"][0]
-    caps = HAND.with_wrist_pose(hg.world_T_wrist).body(hg.q, frame="world").capsules
-    low = min(min(c.p0[2], c.p1[2]) - c.r0 for c in caps)
-    assert ok.ok and ok.value == pytest.approx(low, abs=0.5)
-    T = np.array(hg.world_T_wrist)
-    T[2, 3] -= 60.0
-    low = dataclasses.replace(hg, world_T_wrist=T)
-    bad = [c for c in check_grasp_body(obj, HAND, low, support=table) if c.name == "support"][0]
-    assert not bad.ok and bad.value == pytest.approx(ok.value - 60.0, abs=0.5)
-
-
-GEOMETRY_ONLY = """
-name = "can"
-description = "a drinks can: geometry and tasks only"
-density = 0.3
-tasks = ["lift"]
-[[part]]
-name = "body"
-shape = "cylinder"
-radius = 33.0
-height = 115.0
-center = [0.0, 0.0, 57.5]
-"""
-
-
-@pytest.mark.slow
-def test_an_object_with_geometry_and_tasks_only_plans():
-    can = parse_object(GEOMETRY_ONLY, "can.toml")
-    spec = can.grasps["auto"]
-    assert spec.at is None and spec.fingers_along is None and spec.method == "wrap"
-    p = plan(HAND, can, "lift")
-    assert p.action == "PG" and "found by the planner" in p.explanation
-    _check_plan_geometry(p, can, HAND)
-
-
-@pytest.mark.slow
-def test_mug_actions_and_fingers():
-    mug = load_object("mug")
-    p = plan(HAND, mug, "drink", temperature="hot", strict=False)
-    assert (p.part, p.action, p.hands) == ("handle", "PH3", 1)
-    assert p.fingers == ("thumb", "index", "middle", "ring")  # Section 6.4
-    p = plan(HAND, mug, "move", temperature="normal", weight="heavy")
-    assert (p.part, p.action) == ("side", "PG") and len(p.fingers) == 5
-    _check_plan_geometry(p, mug, HAND)
-    p = plan(HAND, mug, "move", temperature="hot", strict=False)
-    assert (p.part, p.action) == ("top", "PH4")
-    with pytest.raises(ValueError, match="unknown task"):
-        plan(HAND, mug, "throw")
-
-
-@pytest.mark.slow
-def test_a_mesh_mug_gets_the_primitive_mugs_decision():
-    """The shipped mesh mug (handsym.grasp.meshes) and the primitive mug moved as a heavy
-    mug: the same grasp type, part, action and fingers; each plan passes every check or is
-    a verdict with a countable reason."""
-    from handsym.grasp.checks import REASONS
-
-    prim = plan(HAND, "mug", "move", weight="heavy", strict=False, verify=False)
-    mesh = plan(HAND, "mug_mesh", "move", strict=False, verify=False)
-    assert (mesh.grasp, mesh.action, mesh.fingers) == (prim.grasp, prim.action, prim.fingers) \
-        == ("side", "PG", FINGER_NAMES)
-    for p in (prim, mesh):
-        assert (p.feasible and all(c.ok for c in p.checks)) or (
-            not p.feasible and p.reason in REASONS)
-
-
-def test_hook_needs_a_handle(tmp_path):
-    path = tmp_path / "cup.toml"
-    path.write_text(GOOD.replace('method = "wrap"', 'method = "hook"'))
-    with pytest.raises(GraspError, match="hook grasp goes through a handle's opening: the "
-                                         "body is a cylinder, not a torus"):
-        plan(HAND, load_object(path), "drink")
-
-
-@pytest.mark.slow
-@pytest.mark.plan("basketball", "hold")
-def test_two_hands_exactly_when_D_exceeds_HL(planned):
-    _, bb = planned("basketball", "hold")
-    assert bb.hands == 2
-    assert "D = 240 mm > HL = 190 mm" in bb.explanation
-    assert plan(HAND, "ball", "touch").hands == 1
-    assert plan(HAND, "bottle", "move").hands == 1
-
-
-@pytest.mark.slow
-def test_left_hand_plans_mirror():
-    right = plan(HAND, "bottle", "move")
-    left = plan(Hand(side="left"), "bottle", "move")
-    _check_plan_geometry(left, load_object("bottle"), Hand(side="left"))
-    assert right.action == left.action
-
-
-@pytest.mark.slow
-def test_out_of_reach_gives_the_wrist_correction():
-    bottle = load_object("bottle")
-    placed = plan(HAND, bottle, "move")
-    far = dataclasses.replace(bottle, initial_position=np.array([600.0, 200.0, 0.0]))
-    p = plan(HAND, far, "move", place_wrist=False)  # the wrist stays at the world origin
-    assert not p.reachable and p.q is None and p.contacts == ()
-    expected = placed.wrist_pose[:3, 3] + np.array([600.0, 200.0, 0.0])
-    np.testing.assert_allclose(p.wrist_correction, expected, atol=1e-9)
-    assert "move the wrist" in p.explanation
-    at_grasp = HAND.with_wrist_pose(placed.wrist_pose)
-    ok = plan(at_grasp, bottle, "move", place_wrist=False)
-    assert ok.reachable and ok.wrist_correction is None
-
-
-@pytest.mark.slow
-def test_cli_grasp_and_objects(capsys, tmp_path):
-    from handsym.cli import main
-
-    assert main(["grasp", "bottle", "--task", "move", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert out["part"] == "body" and out["action"] == "PG" and len(out["hand"][0]["q_deg"]) == 25
-    assert out["feasible"] is True and all(c["ok"] for c in out["checks"])
-    png = tmp_path / "door.png"
-    assert main(["grasp", "door_handle", "--task", "pull", "--plot", str(png)]) == 0
-    assert png.stat().st_size > 10_000
-    capsys.readouterr()
-    assert main(["objects"]) == 0
-    listing = capsys.readouterr().out
-    assert all(n in listing for n in library_names())
-    assert main(["grasp", "mug", "--task", "juggle"]) == 2
-    assert "unknown task" in capsys.readouterr().err
-    assert ATTRIBUTES[0] == "task"
-
-
-def test_penetration_and_limits_are_errors_not_results():
-    from handsym.grasp.synthesis import HandGrasp, check_grasp
-
-    bottle = load_object("bottle")
-    good = plan(HAND, bottle, "move")
-    hg = good.hand_grasps[0]
-    check_grasp(bottle, HAND, hg)  # the plan's own grasp passes
-    # the same posture with the wrist pushed 30 mm into the bottle along the palm's normal
-    T = np.array(hg.world_T_wrist)
-    T[:3, 3] -= 30.0 * T[:3, 2]
-    with pytest.raises(GraspError, match="penetrates the object"):
-        check_grasp(bottle, HAND, HandGrasp("right", T, hg.q, ()))
-    q = np.array(hg.q)
-    q[7] = HAND.joint_limits[7, 1] + 0.1
-    with pytest.raises(GraspError, match="outside their limits"):
-        check_grasp(bottle, HAND, HandGrasp("right", hg.world_T_wrist, q, ()))
-
-
-def test_lateral_postures_fit_a_finger_with_a_cmc():
-    """The lateral pinch's trial postures are built from the finger's joints in the model:
-    a ring finger (6 joints, CMC ab/ad and flexion) gets 6-angle rows, its CMC neutral."""
-    from handsym.grasp.methods.lateral_pinch import _lateral_postures
-
-    for f in ("index", "ring"):
-        Q = _lateral_postures(HAND, f)
-        idx = list(FINGERS[f].joint_indices)
-        assert Q.shape[1] == len(idx) and len(Q) > 0
-        lim = HAND.joint_limits[idx]
-        assert np.all(Q >= lim[:, 0] - 1e-12) and np.all(Q <= lim[:, 1] + 1e-12)
-        names = FINGERS[f].joints
-        dip, pip = names.index(f"{f}_dip_flex"), names.index(f"{f}_pip_flex")
-        np.testing.assert_allclose(Q[:, dip], 2.0 / 3.0 * Q[:, pip])
-        for k, n in enumerate(names):
-            if "cmc" in n:
-                np.testing.assert_allclose(Q[:, k], HAND.neutral_posture[idx[k]])
-
-
-def test_methods_are_one_module_each():
-    import pkgutil
-
-    import handsym.grasp.methods as m
-
-    files = {i.name for i in pkgutil.iter_modules(m.__path__)} - {"base"}
-    assert set(m.METHODS) == files
-    assert all(m.METHODS[n].name == n for n in m.METHODS)
-
-
 hypothesis = pytest.importorskip("hypothesis")
 st = hypothesis.strategies
 
@@ -759,52 +328,3 @@ def test_sphere_normal_is_radial(u, v, r):
     n = s.normal(u, v)
     np.testing.assert_allclose(n, (s.point(u, v) - s.center) / r, atol=1e-6)
 
-
-@pytest.mark.slow
-def test_palm_normal_orientation():
-    from handsym.grasp.synthesis import palm_normal
-
-    n = np.array([0.0, 0.6, 0.8])
-    np.testing.assert_allclose(palm_normal(n), -n)  # the palm faces the surface: ε = -1
-    np.testing.assert_allclose(palm_normal(n, np.array([[2.0, 1.0], [0.0, 3.0]])), n)
-    with pytest.raises(ValueError, match="singular"):
-        palm_normal(n, np.zeros((2, 2)))
-    # the plan's palm (-z of the wrist) points along N_H = -N_o at the grasp point
-    mug = load_object("mug")
-    p = plan(HAND, mug, "move", weight="heavy")
-    spec = mug.grasps["side"]
-    N = mug.parts["side"].shape.normal(*spec.at)
-    np.testing.assert_allclose(-p.wrist_pose[:3, 2], -N, atol=1e-9)
-
-
-def test_finger_ik_is_the_lsq_core():
-    """The planner's finger IK (handsym.lsq underneath): FK-made targets are reached (checked
-    by FK here), a pad point's Jacobian matches finite differences, and a target beyond the
-    finger's reach is reported with the distance left, never as reached."""
-    from handsym.grasp.ik import finger_reach, pad_point, solve_finger, solve_pad
-
-    for side in ("right", "left"):
-        hand = HAND if side == "right" else Hand(side="left")
-        Q = hand.random_postures(4, rng=11)
-        for f in ("thumb", "index", "ring"):
-            idx = list(hand.finger_joints(f))
-            for q in Q:
-                t = hand.fingertip(f, q)
-                sol = solve_finger(hand, f, t, tol=1e-3)
-                assert sol.distance < 1e-3
-                assert np.linalg.norm(hand.fingertip(f, sol.q) - t) < 1e-3
-            P, J = pad_point(hand, f, Q, (0.6, 5.0))
-            for c in range(len(idx)):
-                Qh = Q.copy()
-                Qh[:, idx[c]] += 1e-6
-                fd = (pad_point(hand, f, Qh, (0.6, 5.0))[0] - P) / 1e-6
-                np.testing.assert_allclose(fd, J[:, :, c], atol=1e-3)
-            # the pad of a posture, facing the way it faces there: reached, facing it
-            P1, _ = pad_point(hand, f, Q[:1], (0.6, 1.0))
-            P0, _ = pad_point(hand, f, Q[:1], (0.6, 0.0))
-            sol = solve_pad(hand, f, P[0], -(P1[0] - P0[0]), (0.6, 5.0))
-            assert sol.distance < 1e-2
-    base = HAND.base_transform("index")[:3, 3]
-    far = base + np.array([0.0, 1.0, 0.0]) * (finger_reach(HAND, "index") + 30.0)
-    sol = solve_finger(HAND, "index", far, tol=1e-3)
-    assert sol.distance > 25.0
