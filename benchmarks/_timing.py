@@ -7,6 +7,7 @@ Imported as ``_timing``: a benchmark run as a script has ``benchmarks/`` on ``sy
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import time
 from collections.abc import Callable, Iterable
@@ -59,3 +60,12 @@ def load_average() -> str:
         return " ".join(Path("/proc/loadavg").read_text().split()[:3])
     except OSError:
         return "unknown"
+
+
+def hand_size(text: str) -> tuple[float, float]:
+    """An argparse type: ``HL/HB`` in mm (e.g. ``190/90``) as a pair of floats."""
+    try:
+        hl, hb = (float(x) for x in text.split("/"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"HL/HB in mm, e.g. 190/90, not {text!r}") from None
+    return hl, hb

@@ -14,8 +14,10 @@ Run: ``python benchmarks/grasp_table.py [HL/HB ...]`` (default 165/75 190/90 215
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
+
+from _timing import hand_size
 
 from handsym.grasp import library_names, load_object, plan
 from handsym.hand import Hand
@@ -67,6 +69,9 @@ def rows(sizes=SIZES):
 
 
 if __name__ == "__main__":
-    sizes = [tuple(float(x) for x in a.split("/")) for a in sys.argv[1:]] or SIZES
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("sizes", nargs="*", type=hand_size, metavar="HL/HB",
+                    help="hand sizes in mm (default: 165/75 190/90 215/100)")
+    sizes = ap.parse_args().sizes or SIZES
     print("\n".join(HEADER))
     rows(sizes)

@@ -4,13 +4,15 @@ task's own load; else all seven), most loaded joint and its torque, plus the CPU
 quality + statics and of the physics check per plan (the machine is shared: CPU time of this
 process, ``time.process_time``).
 
-    .venv/bin/python benchmarks/holding_table.py [--markdown]
+    .venv/bin/python benchmarks/holding_table.py [--markdown] [--object NAME ...] [--size HL/HB ...]
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
+
+from _timing import hand_size
 
 from handsym import Hand
 from handsym.grasp import GraspError, assess, load_library, plan
@@ -19,11 +21,13 @@ from handsym.grasp.physics import simulate
 SIZES = ((165.0, 75.0), (190.0, 90.0), (215.0, 100.0))
 
 
-def rows():
+def rows(objects=None, sizes=SIZES):
     lib = load_library()
-    for hl, hb in SIZES:
+    for hl, hb in sizes:
         hand = Hand(hl, hb)
         for name, obj in lib.items():
+            if objects and name not in objects:
+                continue
             for task in obj.tasks:
                 try:
                     p = plan(hand, obj, task, verify=False)
@@ -55,14 +59,21 @@ def rows():
 
 
 def main():
-    md = "--markdown" in sys.argv
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--markdown", action="store_true", help="a Markdown table")
+    ap.add_argument("--object", nargs="+", choices=sorted(load_library()), metavar="NAME",
+                    help="only these objects (default: every shipped one)")
+    ap.add_argument("--size", nargs="+", type=hand_size, default=SIZES, metavar="HL/HB",
+                    help="hand sizes in mm (default: 165/75 190/90 215/100)")
+    args = ap.parse_args()
+    md = args.markdown
     head = ("hand", "object", "task", "action", "FC", "ε", "statics", "held", "dirs held",
             "worst drift (run)", "most loaded joint", "τ N·mm", "overlap t=0", "q+s ms CPU",
             "physics s CPU")
     if md:
         print("| " + " | ".join(head) + " |")
         print("|" + "---|" * len(head))
-    for r in rows():
+    for r in rows(args.object, args.size):
         if "error" in r:
             cells = (r["hand"], r["object"], r["task"], "GraspError: " + r["error"])
         elif r.get("touch"):
