@@ -42,7 +42,7 @@ from handsym.grasp.plotting import plot_plan
 from handsym.grasp.stability import classify_equilibrium, tipping_check
 from handsym.grasp.synthesis import thumb_index_gap
 
-plt.rcParams["figure.dpi"] = 50  # small stored figures (each notebook stays under 1 MB)
+plt.rcParams["figure.dpi"] = 42  # small stored figures (each notebook stays under 1 MB)
 hand = Hand()            # HL = 190 mm, HB = 90 mm (Section 5.5)
 library = load_library()
 print(f"{'object':<12}{'tasks':<14}{'V (cm³)':>9}{'W = Vγ (N)':>11}   centre of mass (mm)")
