@@ -209,8 +209,9 @@ md("""
   they are recomputed on every run. At this notebook's last run the screwdriver was the one
   object some hands could use: 2 of the 5 family hands tried turn it (B3 and B5), the others
   fail the contacts check (a finger's side on the handle's flutes). No hand held the mug or
-  the bottle: the mug's drink fails on geometry (the handle's opening) or its one-finger hook
-  is too weak for the load; the bottle's wrap passes the checks and statics for two hands in
+  the bottle: the mug's one-finger hook is too weak for the load at every hand (it failed on
+  the handle's opening for 8 of the 12 until the hook learned to pass fewer fingers through
+  it; docs/grasping.md says why no finger supports the handle from below); the bottle's wrap passes the checks and statics for two hands in
   three and then drops in MuJoCo (the fingers cover about 125° of it and nothing presses on
   the far side). These are findings about today's grasps (issues 12-13), not about the
   population: as the grasps improve, the shares, the reasons and the failing family members
