@@ -48,22 +48,21 @@ def inward_normals(obj, points_obj) -> np.ndarray:
     parts = list(getattr(obj, "parts", {}).values())
     if len(parts) == 1 and hasattr(parts[0].shape, "surface_normals") and P.ndim == 2:
         # a mesh: its nearest face's normal, the gradient of its signed distance near the
-        # surface (the differences below cost six ray tests a point); those farther: below
-        n = parts[0].shape.surface_normals(P)
+        # surface (the differences cost six ray tests a point); those farther: the differences
+        n = -parts[0].shape.surface_normals(P)
         far = np.isnan(n[:, 0])
         if far.any():
-            n[far] = -inward_normals(_Whole(obj), P[far])
-        return -n
+            n[far] = _differences(obj, P[far])
+        return n
+    return _differences(obj, P)
+
+
+def _differences(obj, P) -> np.ndarray:
+    """Unit normals into ``obj`` at points ``P`` (..., 3) mm: minus the central differences of
+    its signed distance, normalised."""
     g = np.stack([(obj.signed_distance(P + _H * e) - obj.signed_distance(P - _H * e)) / (2 * _H)
                   for e in np.eye(3)], axis=-1)
     return -g / np.maximum(np.linalg.norm(g, axis=-1, keepdims=True), 1e-12)
-
-
-class _Whole:
-    """An object seen only through its signed distance (:func:`inward_normals`' differences)."""
-
-    def __init__(self, obj):
-        self.signed_distance = obj.signed_distance
 
 
 def world_T_object(plan) -> np.ndarray:
@@ -121,13 +120,9 @@ def palm_contacts(obj, hand: Hand, hg, world_T_obj) -> np.ndarray:
     T_obj_wrist = np.linalg.inv(world_T_obj) @ hg.world_T_wrist
     *_, verts = posed_arrays(hand, hg.q, T_obj_wrist)
     S = _palm_samples(verts)
-    parts = list(obj.parts.values())
-    if len(parts) == 1 and hasattr(parts[0].shape, "surface_normals"):
-        # a mesh: the samples farther than 10 mm need no exact distance (the palm presses
-        # at most its 3 mm pad's depth in: the checks' limit)
-        sd = parts[0].shape.signed_distance(S, bound=10.0)
-    else:
-        sd = obj.signed_distance(S)
+    # samples farther than 10 mm need no exact distance (the palm presses at most its 3 mm
+    # pad's depth in: the checks' limit); a mesh then spares its far k-d queries
+    sd = obj.signed_distance(S, bound=10.0)
     near = sd <= PALM_CONTACT_GAP
     if not near.any():
         return np.zeros((0, 3))
