@@ -59,8 +59,7 @@ def _fits(hand, long, opening):
     return out
 
 
-def hook(hand: Hand, obj, spec, part, fingers, side="right", _fit_index: int = 0
-         ) -> HandGrasp:
+def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """Figure 6.5: drinking from a mug: the fingers through the handle's opening, curled round
     its bar, the thumb's pad on top of the handle.
 
@@ -74,7 +73,9 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right", _fit_index: int = 0
     touch the object (the circular movement of Figure 6.1, here round the bar's
     cross-section of radius ``minor_radius``); the thumb's fingertip goes on the handle's
     surface facing the thumb side (its top). Placements nearest the file's numbers are tried
-    until the index and middle pass through the opening and nothing penetrates.
+    until the fingers that fit pass through the opening and nothing penetrates; when none
+    passes, fewer fingers (or the other phalanx) are tried, and the first fit's error is the
+    verdict when none does.
     """
     shape = part.shape
     if getattr(shape, "kind", "") != "torus":
@@ -114,90 +115,87 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right", _fit_index: int = 0
     opening = shape.major_radius - shape.minor_radius
     # how many fingers pass the opening (index first) and with which phalanx in it
     fits = _fits(hand, long, opening)
-    k, seg, rho = fits[_fit_index] if _fit_index < len(fits) else (0, None, 0.0)
-    if not k:
+    if not fits:
         r = body_model(hand.model).radii[long[0]]
         raise GraspError(f"the {part.name}'s opening ({2 * opening:.0f} × {opening:.0f} mm) is "
                          f"too small for this hand's fingers (the {long[0]}'s middle phalanx "
                          f"is {2 * r['middle']:.1f} mm thick)", "geometry")
-    inside, outside = long[:k], long[k:]
-    sel = [long.index(f) for f in inside]
-    anchor = np.array([prox[sel, 0].mean(), mcp[:, 1].mean(), 0.0])
-    # the MCPs before the ring's plane: the proximal phalanges cross it, or (thicker fingers)
-    # the middle phalanges, the MCPs a proximal phalanx and a half further back
-    L_mid = float(np.linalg.norm(fr0["index"][-2, :3, 3] - fr0["index"][-3, :3, 3]))
-    depth0 = spec.options.get("depth", 0.8 * L if seg == "proximal" else L + 0.4 * L_mid)
-    # the crossing phalanges' backs just off the wall (their axes one radius and 0.3 mm out)
-    inset0 = spec.options.get("inset", (rho + 0.3) / opening)
-    thumb_side = -R[:, 0] if hand.side == "right" else R[:, 0]
-    last, seen = "no placement tried", None
-    # the hand turned about the crossing fingers' line (round capsules: their fit unchanged)
-    # so that the palm and the fingers outside the opening clear the support
-    cands = sorted(((dd, ii, tt) for dd in depth0 + np.array([0.0, 8.0, -8.0, 16.0])
-                    for ii in inset0 + np.array([0.0, 0.03, 0.06])
-                    for tt in np.radians([0.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0])),
-                   key=lambda c: abs(c[2]) / math.radians(30.0) + abs(c[0] - depth0) / 8.0
-                   + abs(c[1] - inset0) / 0.03)
-    for depth, inset, tilt in cands[:48]:
-        mcp_at = shape.center + inset * opening * e1 - depth * d
-        T = pose(R, mcp_at - R @ anchor)
-        if tilt:
-            line = shape.center + inset * opening * e1
-            Rt = _about(d, tilt)
-            T = pose(Rt @ T[:3, :3], Rt @ (T[:3, 3] - line) + line)
-        q = q_start.copy()
-        try:
-            for f in inside:
-                for j in hand.finger_joints(f):
-                    if JOINT_NAMES[j].endswith("_flex") and "cmc" not in JOINT_NAMES[j]:
-                        q, touched = close_joint(hand, obj, q, T, f, j)
-                        if touched is None:
-                            raise GraspError(f"the {f} starts inside the object")
-            P = chains(hand, q, T)
-            through = [f for f in inside if _in_opening(
-                shape, sample_chain(phalanges(P[f], f, ("proximal", "middle")))).any()]
-            if len(through) < len(inside):
-                raise GraspError(f"the {', '.join(inside)} do not pass through the opening")
-            thumb = ""
-            if "thumb" in fingers:
-                qt = thumb_onto(hand, obj, part, q, T, thumb_side)
-                if qt is None:
-                    thumb = "; the thumb finds no contact on the handle, it is left extended"
-                else:
-                    q, thumb = qt, "; the thumb's fingertip on top of the handle"
-            for f in FINGER_NAMES:
-                if f not in fingers or f in outside:  # beside the others, clear of the part
-                    q = free_posture(hand, obj, q_with(hand, q, f, hand.neutral_posture[
-                        list(hand.finger_joints(f))]), T, f)
-            low = support_height(obj, hand, q, T)
-            if low < 0.0:
-                raise GraspError(f"the hand goes {-low:.0f} mm through the support", "support")
-            contacts = []
-            for f in fingers:
-                if f not in outside:
-                    contacts += segment_contacts(hand, obj, q, T, f, side)
-            hg = HandGrasp(side, T, q, tuple(contacts), ())
-            check_grasp(obj, hand, hg)
-        except GraspError as exc:
-            last = str(exc)
-            seen = exc.grasp or seen
-            continue
-        touching = sorted({c.finger for c in contacts}, key=FINGER_NAMES.index)
-        fit = (f"{k} of {len(long)} fingers fit the opening ({', '.join(inside)}; "
-               f"{', '.join(outside)} curled outside it); " if outside else "")
-        note = (fit + f"fingers through the {part.name}'s opening "
-                f"({inset * opening:.0f} mm from its "
-                f"centre, MCP joints {depth:.0f} mm before it), closed round the bar until "
-                f"contact{thumb}; touching: {', '.join(touching) or 'none'}")
-        return HandGrasp(side, T, q, hg.contacts, (note,))
-    exc = GraspError(f"no placement passes the fingers through the {part.name}'s opening "
-                     f"({last})", "geometry", seen)
-    if _fit_index + 1 < len(fits):  # fewer fingers through it, or the other phalanx
-        try:
-            return hook(hand, obj, spec, part, fingers, side, _fit_index + 1)
-        except GraspError:
-            pass
-    raise exc
+    first = None
+    for k, seg, rho in fits:  # most fingers first: fewer, or the other phalanx, when they fail
+        inside, outside = long[:k], long[k:]
+        sel = [long.index(f) for f in inside]
+        anchor = np.array([prox[sel, 0].mean(), mcp[:, 1].mean(), 0.0])
+        # the MCPs before the ring's plane: the proximal phalanges cross it, or (thicker fingers)
+        # the middle phalanges, the MCPs a proximal phalanx and a half further back
+        L_mid = float(np.linalg.norm(fr0["index"][-2, :3, 3] - fr0["index"][-3, :3, 3]))
+        depth0 = spec.options.get("depth", 0.8 * L if seg == "proximal" else L + 0.4 * L_mid)
+        # the crossing phalanges' backs just off the wall (their axes one radius and 0.3 mm out)
+        inset0 = spec.options.get("inset", (rho + 0.3) / opening)
+        thumb_side = -R[:, 0] if hand.side == "right" else R[:, 0]
+        last, seen = "no placement tried", None
+        # the hand turned about the crossing fingers' line (round capsules: their fit unchanged)
+        # so that the palm and the fingers outside the opening clear the support
+        cands = sorted(((dd, ii, tt) for dd in depth0 + np.array([0.0, 8.0, -8.0, 16.0])
+                        for ii in inset0 + np.array([0.0, 0.03, 0.06])
+                        for tt in np.radians([0.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0])),
+                       key=lambda c: abs(c[2]) / math.radians(30.0) + abs(c[0] - depth0) / 8.0
+                       + abs(c[1] - inset0) / 0.03)
+        for depth, inset, tilt in cands[:48]:
+            mcp_at = shape.center + inset * opening * e1 - depth * d
+            T = pose(R, mcp_at - R @ anchor)
+            if tilt:
+                line = shape.center + inset * opening * e1
+                Rt = _about(d, tilt)
+                T = pose(Rt @ T[:3, :3], Rt @ (T[:3, 3] - line) + line)
+            q = q_start.copy()
+            try:
+                for f in inside:
+                    for j in hand.finger_joints(f):
+                        if JOINT_NAMES[j].endswith("_flex") and "cmc" not in JOINT_NAMES[j]:
+                            q, touched = close_joint(hand, obj, q, T, f, j)
+                            if touched is None:
+                                raise GraspError(f"the {f} starts inside the object")
+                P = chains(hand, q, T)
+                through = [f for f in inside if _in_opening(
+                    shape, sample_chain(phalanges(P[f], f, ("proximal", "middle")))).any()]
+                if len(through) < len(inside):
+                    raise GraspError(f"the {', '.join(inside)} do not pass through the opening")
+                thumb = ""
+                if "thumb" in fingers:
+                    qt = thumb_onto(hand, obj, part, q, T, thumb_side)
+                    if qt is None:
+                        thumb = "; the thumb finds no contact on the handle, it is left extended"
+                    else:
+                        q, thumb = qt, "; the thumb's fingertip on top of the handle"
+                for f in FINGER_NAMES:
+                    if f not in fingers or f in outside:  # beside the others, clear of the part
+                        q = free_posture(hand, obj, q_with(hand, q, f, hand.neutral_posture[
+                            list(hand.finger_joints(f))]), T, f)
+                low = support_height(obj, hand, q, T)
+                if low < 0.0:
+                    raise GraspError(f"the hand goes {-low:.0f} mm through the support", "support")
+                contacts = []
+                for f in fingers:
+                    if f not in outside:
+                        contacts += segment_contacts(hand, obj, q, T, f, side)
+                hg = HandGrasp(side, T, q, tuple(contacts), ())
+                check_grasp(obj, hand, hg)
+            except GraspError as exc:
+                last = str(exc)
+                seen = exc.grasp or seen
+                continue
+            touching = sorted({c.finger for c in contacts}, key=FINGER_NAMES.index)
+            fit = (f"{k} of {len(long)} fingers fit the opening ({', '.join(inside)}; "
+                   f"{', '.join(outside)} curled outside it); " if outside else "")
+            note = (fit + f"fingers through the {part.name}'s opening "
+                    f"({inset * opening:.0f} mm from its "
+                    f"centre, MCP joints {depth:.0f} mm before it), closed round the bar until "
+                    f"contact{thumb}; touching: {', '.join(touching) or 'none'}")
+            return HandGrasp(side, T, q, hg.contacts, (note,))
+        exc = GraspError(f"no placement passes the fingers through the {part.name}'s "
+                         f"opening ({last})", "geometry", seen)
+        first = first or exc
+    raise first
 
 
 METHOD = GraspMethod("hook", hook, fingertip_targets=False, shapes=("torus",))
