@@ -180,13 +180,14 @@ def test_first_use_compiles_once_then_the_cache_is_reused(fresh_cache, capfd, mo
     assert _functions.backend_name("hand_fingertips", "compiled") == "compiled"
 
 
-@pytest.mark.slow
-def test_cache_key_changes_when_the_generated_code_changes(fresh_cache, monkeypatch):
+def test_cache_key_changes_when_the_generated_code_changes(copy_compile, fresh_cache,
+                                                            monkeypatch):
     hand = Hand(backend="compiled")
-    hand.fingertips(hand.neutral_posture)
+    tips = hand.fingertips(hand.neutral_posture)
     source = backend.module_source("fk")
     compiler = backend.find_compiler()
     key = backend.cache_key(source, compiler)
+    assert copy_compile.calls == [key]
     assert (fresh_cache / f"fk-{key}.so").exists()
     assert backend.cache_key(source + b"\n# edited\n", compiler) != key
     other_flags = backend.Compiler(compiler.command, compiler.version, ("-O1",))
@@ -198,8 +199,12 @@ def test_cache_key_changes_when_the_generated_code_changes(fresh_cache, monkeypa
     # edited generated code: a second library is compiled beside the first
     _functions._reset_compiled()
     monkeypatch.setattr(backend, "module_source", lambda module: source + b"\n# edited\n")
-    Hand(backend="compiled").fingertips(hand.neutral_posture)
-    assert len(list(fresh_cache.glob("fk-*.so"))) == 2
+    again = Hand(backend="compiled").fingertips(hand.neutral_posture)
+    edited = backend.cache_key(source + b"\n# edited\n", compiler)
+    assert copy_compile.calls == [key, edited]
+    assert sorted(p.name for p in fresh_cache.glob("fk-*.so")) == sorted(
+        [f"fk-{key}.so", f"fk-{edited}.so"])
+    np.testing.assert_array_equal(again, tips)
 
 
 @pytest.mark.parametrize("cc", ["/nonexistent/cc", "false"])

@@ -54,25 +54,44 @@ def test_prune_keeps_the_recent_and_the_few_newest(tmp_path):
 
 
 _CHILD = """
-import os, sys, time
+import json, os, shutil, sys, time
 from pathlib import Path
-go = Path(sys.argv[1])
+from handsym import backend
+go, source = Path(sys.argv[1]), Path(sys.argv[2])
+
+def copy_compile(module, compiler, key, directory, progress=None):
+    # the compile's bookkeeping without its 8 s of CPU: a second of "compiling" (what the
+    # other process must wait out), then a copy of a library compiled before
+    time.sleep(1.0)
+    directory.mkdir(parents=True, exist_ok=True)
+    meta = json.loads(source.with_suffix(".json").read_text())
+    shutil.copyfile(source, directory / f".{os.getpid()}.so")
+    os.replace(directory / f".{os.getpid()}.so", directory / f"{module}-{key}.so")
+    (directory / f"{module}-{key}.json").write_text(json.dumps({**meta, "key": key}))
+    print(f"handsym: compiled the generated '{module}'", file=sys.stderr)
+
+backend._compile = copy_compile
+(go.parent / f"ready-{os.getpid()}").write_text("")
 while not go.exists():
     time.sleep(0.01)
-from handsym import backend
 lib = backend.load("fk")
 print(sorted(lib.functions)[0])
 """
 
 
 @pytest.mark.slow
-def test_two_processes_compile_a_library_once(fresh_cache, tmp_path):
+def test_two_processes_compile_a_library_once(compiled_fk, fresh_cache, tmp_path):
     go = tmp_path / "go"
     env = {**os.environ, "HANDSYM_CACHE_DIR": str(fresh_cache)}
-    procs = [subprocess.Popen([sys.executable, "-c", _CHILD, str(go)], cwd=ROOT, env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    procs = [subprocess.Popen([sys.executable, "-c", _CHILD, str(go), str(compiled_fk.path)],
+                              cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True)
              for _ in range(2)]
-    time.sleep(1.0)  # both past their imports, waiting for the same moment
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.glob("ready-*"))) < 2:  # both past their imports: the same start
+        assert time.monotonic() < deadline and all(p.poll() is None for p in procs), \
+            [p.communicate() for p in procs if p.poll() is not None]
+        time.sleep(0.01)
     go.write_text("")
     outs = [p.communicate(timeout=600) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
@@ -82,8 +101,8 @@ def test_two_processes_compile_a_library_once(fresh_cache, tmp_path):
     assert len(list(fresh_cache.glob("fk-*.so"))) == 1
 
 
-@pytest.mark.slow
-def test_a_damaged_library_is_compiled_again_once(fresh_cache, capfd, monkeypatch):
+def test_a_damaged_library_is_compiled_again_once(copy_compile, fresh_cache, capfd,
+                                                  monkeypatch):
     q = Hand().random_postures(4, 0)
     want = Hand(backend="vm").fingertips(q)
     now = time.time()
@@ -91,6 +110,7 @@ def test_a_damaged_library_is_compiled_again_once(fresh_cache, capfd, monkeypatc
     for key, age in (("old1", 40), ("old2", 50), ("old3", 60)):
         _fake_entry(fresh_cache, key, age, now)
     lib = backend.load(MODULE)  # compiles, then prunes beyond the 2 newest other entries
+    assert len(copy_compile.calls) == 1
     assert not (fresh_cache / f"{MODULE}-old3.so").exists()
     assert (fresh_cache / f"{MODULE}-old1.so").exists()
     so = lib.path
@@ -107,26 +127,20 @@ def test_a_damaged_library_is_compiled_again_once(fresh_cache, capfd, monkeypatc
     np.testing.assert_allclose(Hand(backend="compiled").fingertips(q), want, rtol=0, atol=1e-12)
     err = capfd.readouterr().err
     assert "does not load" in err and err.count("compiled the generated 'fk'") == 1
+    assert len(copy_compile.calls) == 2
 
     # a library that never loads: one more compile, then the VM (with its one warning)
     _functions._reset_compiled()
-    compiles = []
-    real_compile = backend._compile
-
-    def counting(*args, **kwargs):
-        compiles.append(args[0])
-        return real_compile(*args, **kwargs)
 
     def broken(*args):
         raise OSError("invalid ELF header")
 
     broken.cache_clear = lambda: None  # _reset_compiled() clears it
 
-    monkeypatch.setattr(backend, "_compile", counting)
     monkeypatch.setattr(backend, "_load_cached", broken)
     with pytest.raises(backend.CompileError, match="invalid ELF header"):
         backend.load(MODULE)
-    assert compiles == [MODULE]
+    assert len(copy_compile.calls) == 3 and len(set(copy_compile.calls)) == 1
     with pytest.warns(RuntimeWarning, match="compiled backend unavailable"):
         got = Hand(backend="auto").fingertips(q)
     np.testing.assert_allclose(got, want, rtol=0, atol=0)
