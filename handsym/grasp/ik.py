@@ -16,7 +16,7 @@ from functools import cache
 import casadi as ca
 import numpy as np
 
-from handsym import functions, lsq
+from handsym import backend_function, functions, lsq
 from handsym.clouds import posture_cloud
 from handsym.hand import Hand
 from handsym.model import FINGERS
@@ -117,15 +117,20 @@ def pad_pose_function(finger: str) -> ca.Function:
 
 
 @cache
-def _lsq(finger: str, pad) -> ca.Function:
+def _lsq(finger: str, pad, backend: str = "auto") -> ca.Function:
+    """The least-squares iteration of the finger's fingertip (``pad`` None), a pad point
+    (True) or a pad point and its facing ("pose"), compiled unless ``backend`` is "vm"
+    (:mod:`handsym.backend_function`: the same floats, some 8x faster)."""
     if pad == "pose":
-        return lsq.build(pad_pose_function(finger), len(FINGERS[finger].parameters) + 3,
-                         name=f"{finger}_pad_pose_lsq")
-    if pad:
-        return lsq.build(point_function(finger), len(FINGERS[finger].parameters) + 2,
-                         name=f"{finger}_pad_lsq")
-    return lsq.build(functions.function(f"{finger}_jacobian"), len(FINGERS[finger].parameters),
-                     name=f"{finger}_grasp_lsq")
+        F = lsq.build(pad_pose_function(finger), len(FINGERS[finger].parameters) + 3,
+                      name=f"{finger}_pad_pose_lsq")
+    elif pad:
+        F = lsq.build(point_function(finger), len(FINGERS[finger].parameters) + 2,
+                      name=f"{finger}_pad_lsq")
+    else:
+        F = lsq.build(functions.function(f"{finger}_jacobian"),
+                      len(FINGERS[finger].parameters), name=f"{finger}_grasp_lsq")
+    return backend_function.compiled(F, backend)
 
 
 def solve_pad(hand: Hand, finger: str, point, normal, pad: tuple[float, float],
@@ -151,12 +156,13 @@ def solve_pad(hand: Hand, finger: str, point, normal, pad: tuple[float, float],
     m = np.array([-1.0, 1.0, 1.0]) if hand.side == "left" else np.ones(3)
     t = np.r_[point * m, -weight * normal * m]
     p = np.r_[hand.parameters(finger), pad, weight]
-    res = lsq.solve(_lsq(finger, "pose"), np.repeat(t[None], len(Z0), 0), Z0, lo, hi, p,
-                    stop=tol / 10.0, far=lsq.FAR_FRACTION * finger_reach(hand, finger))
+    res = lsq.solve(_lsq(finger, "pose", hand.backend), np.repeat(t[None], len(Z0), 0), Z0,
+                    lo, hi, p, stop=tol / 10.0, far=lsq.FAR_FRACTION * finger_reach(hand, finger))
     # the position polished from every seed; of those that reach, the one facing best
     seeds = np.r_[res.z[np.argsort(res.distance)[:4]], Z0]
-    pos = lsq.solve(_lsq(finger, True), np.repeat(t[None, :3], len(seeds), 0), seeds, lo, hi,
-                    p[:-1], stop=tol / 10.0, far=lsq.FAR_FRACTION * finger_reach(hand, finger))
+    pos = lsq.solve(_lsq(finger, True, hand.backend), np.repeat(t[None, :3], len(seeds), 0),
+                    seeds, lo, hi, p[:-1], stop=tol / 10.0,
+                    far=lsq.FAR_FRACTION * finger_reach(hand, finger))
     P, J = pad_point(hand, finger, _full(hand, finger, pos.z), (pad[0], 0.0))
     Pn, _ = pad_point(hand, finger, _full(hand, finger, pos.z), (pad[0], 1.0))
     facing = np.einsum("ij,j->i", Pn - P, -normal)  # cos of the pad normal from -normal
@@ -184,7 +190,8 @@ def solve_lsq(hand: Hand, finger: str, target, tol: float = 1e-3,
                  if seeds is None else np.asarray(seeds, dtype=float), lo, hi)
     t = target * ([-1.0, 1.0, 1.0] if hand.side == "left" else 1.0)  # the right hand's frame
     p = hand.parameters(finger) if pad is None else np.r_[hand.parameters(finger), pad]
-    res = lsq.solve(_lsq(finger, pad is not None), np.repeat(t[None], len(Z0), 0), Z0, lo, hi,
+    res = lsq.solve(_lsq(finger, pad is not None, hand.backend),
+                    np.repeat(t[None], len(Z0), 0), Z0, lo, hi,
                     p, stop=tol / 10.0, far=lsq.FAR_FRACTION * finger_reach(hand, finger))
     ok = res.distance < tol
     neutral = hand.neutral_posture[idx]

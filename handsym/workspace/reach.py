@@ -10,12 +10,13 @@ hand's wrist frame), angles in rad.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from handsym import lsq
+from handsym import backend_function, lsq
 from handsym.clouds import posture_cloud
 from handsym.errors import InputError
 from handsym.frames import mirror_points
@@ -74,6 +75,12 @@ def reachable(ws: Workspace, points: ArrayLike, tol: float = 1e-3, starts: int =
     return Reach(ok, dist, qbest)
 
 
+@cache
+def _closest_function(finger: str, backend: str):
+    """The monotone Newton iteration of ``finger``, compiled unless ``backend`` is "vm"."""
+    return backend_function.compiled(newton_function(finger, False, monotone=True), backend)
+
+
 def closest(ws: Workspace, X: np.ndarray, tol: float = 1e-3, starts: int = 4,
             iterations: int = lsq.MAX_ITERATIONS) -> tuple[np.ndarray, np.ndarray]:
     """(distance (N,) mm, q (N, n) rad) by the joint-limited least-squares core
@@ -88,7 +95,7 @@ def closest(ws: Workspace, X: np.ndarray, tol: float = 1e-3, starts: int = 4,
         T = mirror_points(T)  # solve in the right-hand frame
     # far = inf: damped Newton steps throughout (a closest point is a minimum of a
     # non-zero residual, where steepest descent crawls), accepted only where closer
-    res = lsq.solve(newton_function(ws.finger, False, monotone=True), T,
+    res = lsq.solve(_closest_function(ws.finger, ws.hand.backend), T,
                     Qc[nearest].reshape(-1, ws._n), ws._lims[:, 0], ws._lims[:, 1],
                     ws.hand.parameters(ws.finger), stop=tol * 1e-3, far=np.inf,
                     max_iterations=iterations)
