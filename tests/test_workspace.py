@@ -28,7 +28,9 @@ def _directions(m, rng):
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-def _boundary_points(finger, n=64):
+def _boundary_points(finger, n=32):
+    # 32 x 32 points per surface: the extremes come within 0.02 mm of 64 x 64's (ring, small:
+    # 0.31 / 0.26 mm beyond the cloud at both) for 60 % of the CPU
     pts = [b.points.reshape(-1, 3) for b in HAND.workspace(finger).boundary(n)]
     P = np.vstack(pts)
     return P[np.isfinite(P).all(axis=1)]
