@@ -56,7 +56,8 @@ def nearest_sampled(hand: Hand, finger: str, target, k: int = 4) -> np.ndarray:
 
     Q, tips = cloud(hand)
     d = np.linalg.norm(tips[:, FINGER_NAMES.index(finger)] - target, axis=1)
-    return Q[np.argsort(d)[:k]][:, list(hand.finger_joints(finger))]
+    near = np.argpartition(d, min(k, len(d) - 1))[:k]  # the k nearest, in order: no full sort
+    return Q[near[np.argsort(d[near])]][:, list(hand.finger_joints(finger))]
 
 
 def pad_point(hand: Hand, finger: str, Q, pad: tuple[float, float]):
