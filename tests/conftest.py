@@ -125,11 +125,24 @@ def fresh_cache(tmp_path, monkeypatch):
     functions._reset_compiled()
 
 
+#: The longest tests (seconds on a quiet 2-core machine, ``pytest --durations``), started
+#: first: xdist hands out work in collection order, and one of these begun last is the run's
+#: tail (the population notebook begun after everything else made the suite 2 minutes longer).
+LONG_FIRST = {
+    "tests/test_notebooks.py::test_notebook_executes[make_05_population]": 150,
+    "tests/test_notebooks.py::test_notebook_executes[make_04_grasping]": 80,
+    "tests/test_view.py::test_browser_shows_the_hand_and_a_slider_moves_a_fingertip": 25,
+    "tests/test_notebooks.py::test_notebook_executes[make_03_workspace]": 24,
+    "tests/test_cli.py::test_demo_writes_its_figures": 20,
+}
+
+
 def pytest_collection_modifyitems(config, items):
-    """Tests that share an expensive per-process result run in the same xdist worker
-    (``--dist loadgroup`` in pyproject.toml): a grasp plan per object × task × hand size, a
-    finger's workspace (its envelope). Split across the two workers each would be computed
-    twice."""
+    """The longest tests first (:data:`LONG_FIRST`); tests that share an expensive
+    per-process result run in the same xdist worker (``--dist loadgroup`` in pyproject.toml):
+    a grasp plan per object × task × hand size, a finger's workspace (its envelope). Split
+    across the two workers each would be computed twice."""
+    items.sort(key=lambda item: -LONG_FIRST.get(item.nodeid, 0))  # stable: the rest in order
     for item in items:
         params = getattr(getattr(item, "callspec", None), "params", {})
         mark = item.get_closest_marker("plan")
@@ -139,6 +152,8 @@ def pytest_collection_modifyitems(config, items):
             group = plan_group(params["obj"], params["task"], params.get("hl", 190.0))
         elif "finger" in params and item.module.__name__.endswith("test_workspace"):
             group = f"workspace-{params['finger']}"
+        elif "derived" in item.fixturenames:  # the derivation once, not once per worker
+            group = "derive"
         else:
             continue
         item.add_marker(pytest.mark.xdist_group(group))
