@@ -379,7 +379,8 @@ def _parse_decision(r: _Reader, dec: dict, tasks) -> DecisionNetwork:
 
 _GRASP_FIELDS = {"part", "action", "method", "at", "fingers_along", "fingers", "heavy_action",
                  "heavy_method",
-                 "alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset"}
+                 "alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset",
+                 "oblique_deg"}
 
 
 def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
@@ -422,7 +423,8 @@ def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
         if bad:
             raise r.err(prefix + "fingers", f"finger names ({', '.join(FINGER_NAMES)})", bad)
     opts = {}
-    for k in ("alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset"):
+    for k in ("alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset",
+              "oblique_deg"):
         if k in t:
             opts[k] = r.get(t, k, prefix, "number")
     return GraspSpec(g, part, actions["action"], method, at, along, fingers,

@@ -8,7 +8,12 @@ from handsym.body import PADS
 from handsym.grasp.methods.base import GraspMethod
 from handsym.grasp.synthesis.body import (
     CONTACT_CONE_DEG,
+    PENETRATION_TOL,
+    _axis_points,
     body_depths,
+    chain_clearance,
+    chain_segments,
+    object_normal,
     palm_standoff,
     self_clearance,
     support_height,
@@ -48,6 +53,134 @@ def _close(hand, obj, T, fingers, q):
     return q
 
 
+def _thumb_ok(hand, obj, qt, T, side):
+    """The thumb's contacts in posture ``qt`` when it touches on its pads without entering
+    the object or pressing into the palm or the fingers, else None."""
+    if [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"] or \
+            self_clearance(hand, qt, "thumb") < 0.0:
+        return None
+    cs = segment_contacts(hand, obj, qt, T, "thumb", side)
+    return cs if cs else None
+
+
+def _closed_thumb(hand, obj, T, qt, names):
+    """The thumb's joints ``names`` closed in turn until contact; None if it starts inside
+    the object or touches nowhere."""
+    touched_any = False
+    for name in names:
+        qt, touched = close_joint(hand, obj, qt, T, "thumb", JOINT_NAMES.index(name))
+        if touched is None:
+            return None
+        touched_any |= bool(touched)
+    return qt if touched_any else None
+
+
+def _thumb(hand, obj, T, q, others, side, opposed):
+    """The thumb closed onto the part from a palmar-abducted start (None: no contact).
+
+    Without ``opposed`` the first start, most abducted first, whose thumb touches without
+    pressing into the palm or the fingers (CMC, MCP, IP flexion closed in turn). With
+    ``opposed`` (the oblique power grip) the thumb wraps round the part against the fingers
+    and the palm: of a grid of starts (CMC ab/ad, CMC flexion, MCP ab/ad; MCP and IP flexion
+    closed until contact) the posture whose contacts' mean normal is the most nearly
+    opposite to the mean of the fingers' contact normals and the palm's, i.e. the thumb
+    closes the open side of the wrap, where the fingers' tips end (Napier 1956).
+    """
+    j_abd = JOINT_NAMES.index("thumb_cmc_abd")
+    lo_a, hi_a = hand.joint_limits[j_abd]
+    # the abducted end of CMC ab/ad first (its limit farther from 0)
+    abds = [lo_a + f * (hi_a - lo_a) if abs(hi_a) >= abs(lo_a) else hi_a - f * (hi_a - lo_a)
+            for f in (1.0, 0.75, 0.5, 0.25, 0.0)]
+    if not opposed:
+        for a in abds:
+            qt = q.copy()
+            qt[j_abd] = a
+            qt = _closed_thumb(hand, obj, T, qt, ("thumb_cmc_flex", "thumb_mcp_flex",
+                                                 "thumb_ip_flex"))
+            if qt is not None and _thumb_ok(hand, obj, qt, T, side) is not None:
+                return qt
+        return None
+    rest = [c.normal for c in others if c.normal is not None] + [T[:3, 2]]  # palm: +z out
+    m = np.mean(rest, axis=0)
+    m = m / max(np.linalg.norm(m), 1e-12)
+    j_cf, j_ma = JOINT_NAMES.index("thumb_cmc_flex"), JOINT_NAMES.index("thumb_mcp_abd")
+    starts = np.array([(a, cf, ma) for a in abds
+                       for cf in np.linspace(*hand.joint_limits[j_cf], 7)
+                       for ma in np.linspace(*hand.joint_limits[j_ma], 5)])
+    Q = np.repeat(q[None], len(starts), axis=0)
+    Q[:, [j_abd, j_cf, j_ma]] = starts
+    k0 = list(hand.finger_joints("thumb")).index(JOINT_NAMES.index("thumb_mcp_flex"))
+    Q = Q[chain_clearance(obj, hand, Q, T, "thumb", k0) >= -PENETRATION_TOL]  # not inside
+    # MCP, then IP (the tip curled round), then MCP again: the proximal phalanx back onto
+    # the part when the curled tip left it
+    Q, touched = _close_batch(hand, obj, T, Q, ("thumb_mcp_flex", "thumb_ip_flex",
+                                                "thumb_mcp_flex"))
+    Q = Q[touched]
+    if not len(Q):
+        return None
+    # ranked by the normal where the thumb is nearest the part (one batched query), then
+    # the first that passes the contact checks (penetration, into the hand, on its pads)
+    fr = np.einsum("ij,...jk->...ik", T, hand.frames(Q)["thumb"])
+    pts = np.concatenate([_axis_points(p0, p1) for _, p0, p1, _, _ in
+                          chain_segments(hand, fr, "thumb")], axis=1)  # (n, k, 3)
+    near = pts[np.arange(len(Q)), obj.signed_distance(pts).argmin(axis=1)]
+    for i in np.argsort(object_normal(obj, near) @ m, kind="stable"):
+        cs = _thumb_ok(hand, obj, Q[i], T, side)
+        if cs is not None and all(c.face_deg <= CONTACT_CONE_DEG for c in cs):
+            return Q[i]
+    return None
+
+
+#: steps of the closing sweep and bisections of the first contact in :func:`_close_batch`
+#: (a thumb joint's range in 16 steps, 4-5°, bisected 12 times: under 0.002°)
+_SWEEP, _BISECT = 16, 12
+
+
+def _close_batch(hand, obj, T, Q, names):
+    """:func:`close_joint` for many thumb postures at once: each of the thumb's joints
+    ``names`` in turn flexed from its angle in ``Q`` (N, 25) until the chain beyond it first
+    touches the object. Returns the closed postures and which touched at all (not starting
+    inside the object)."""
+    Q = Q.copy()
+    alive = np.ones(len(Q), bool)
+    touched = np.zeros(len(Q), bool)
+    for name in names:
+        j = JOINT_NAMES.index(name)
+        k0 = list(hand.finger_joints("thumb")).index(j)
+        hi = hand.joint_limits[j, 1]
+        idx = np.nonzero(alive)[0]
+        if not len(idx):
+            break
+        s = np.linspace(0.0, 1.0, _SWEEP)
+        grid = Q[idx, j][:, None] + s[None] * (hi - Q[idx, j])[:, None]  # (n, S)
+        QQ = np.repeat(Q[idx], _SWEEP, axis=0)
+        QQ[:, j] = grid.ravel()
+        d = chain_clearance(obj, hand, QQ, T, "thumb", k0).reshape(len(idx), _SWEEP)
+        inside = d[:, 0] < -PENETRATION_TOL
+        alive[idx[inside]] = False
+        hit = d <= 0.0
+        first = np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
+        free = (first < 0) & ~inside
+        Q[idx[free], j] = hi
+        at0 = (first == 0) & ~inside
+        touched[idx[at0]] = True
+        sel = (first > 0) & ~inside
+        if sel.any():
+            rows = idx[sel]
+            a = grid[sel, first[sel] - 1]
+            b = grid[sel, first[sel]]
+            for _ in range(_BISECT):
+                mid = 0.5 * (a + b)
+                Qm = Q[rows].copy()
+                Qm[:, j] = mid
+                inn = chain_clearance(obj, hand, Qm, T, "thumb", k0) <= 0.0
+                b = np.where(inn, mid, b)
+                a = np.where(inn, a, mid)
+            Q[rows, j] = a
+            touched[rows] = True
+    return Q, touched & alive
+
+
 def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """Figure 6.1: the palm against the part, each finger closing joint by joint.
 
@@ -59,6 +192,14 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
+    oblique = np.radians(spec.options.get("oblique_deg", 0.0))
+    opposed = bool(oblique)
+    if oblique:
+        # Napier's power grip: the part lies obliquely across the palm, from the hypothenar
+        # eminence to the index's base, the fingers turned toward the thumb's side about
+        # the palm's normal (the mirror hand the other way)
+        c, s_ = np.cos(oblique), np.sin(oblique) * (-1.0 if side == "left" else 1.0)
+        R = R @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
     P0 = part.shape.point(*spec.at)
     long = ("index", "middle", "ring", "small")
     fr0 = hand.frames(hand.neutral_posture)
@@ -92,25 +233,9 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                                  "(ab/ad) so that they lie side by side")
                 break
         if "thumb" in fingers:
-            best = None
-            j_abd = JOINT_NAMES.index("thumb_cmc_abd")
-            lo_a, hi_a = hand.joint_limits[j_abd]
-            for frac in (1.0, 0.75, 0.5, 0.25, 0.0):
-                qt = q.copy()
-                qt[j_abd] = lo_a + frac * (hi_a - lo_a) if abs(hi_a) >= abs(lo_a) \
-                    else hi_a - frac * (hi_a - lo_a)
-                touched_any = False
-                for name in ("thumb_cmc_flex", "thumb_mcp_flex", "thumb_ip_flex"):
-                    qt, touched = close_joint(hand, obj, qt, T, "thumb", JOINT_NAMES.index(name))
-                    if touched is None:
-                        break
-                    touched_any |= bool(touched)
-                if touched is None or not touched_any:
-                    continue
-                if not [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"] and \
-                        self_clearance(hand, qt, "thumb") >= 0.0:  # not into the palm
-                    best = qt
-                    break
+            best = _thumb(hand, obj, T, q, [c for f in closing
+                                           for c in segment_contacts(hand, obj, q, T, f, side)],
+                          side, opposed)
             if best is None:
                 notes.append("the thumb finds no contact; it is left extended")
             else:
