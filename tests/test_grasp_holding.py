@@ -35,16 +35,11 @@ NOT_CLOSED = {"TO", "PL", "PI"}
 OPEN_TODAY: dict = {
     (190.0, "mug", "move"): "not force closure: five fingertips, every normal horizontal "
                             "(margin -0.16 to -0.049 with 4-16 cone edges)",
-    (165.0, "mug_mesh", "move"): "force closure by the 4-edge hull (ε 0.0034), but the 6-edge "
-                                 "statics cannot balance its weight",
 }
 #: what does not hold today, with its measured worst drift (benchmarks/holding_table.py)
-NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the palm (docs/holding.md)
-    (165.0, "bottle", "move"): "squeezed out of the open side of the wrap: 113 mm under its "
-                               "weight",
-    (190.0, "bottle", "move"): "squeezed out of the open side of the wrap: 112 mm under -y",
-    (215.0, "bottle", "move"): "squeezed out of the open side of the wrap: 110 mm under -y "
-                               "and 109 mm under -z (the other five held)",
+NOT_HELD = {
+    # the bottle and the mesh mug: held since the wrap is Napier's oblique power grip with the
+    # thumb round the far side (oblique_deg; branch wrap, docs/holding.md)
     # planned since issue 12's planner (branch reach: the curled spread, the hook with the
     # fingers that fit, the wrap clear of the table); not held in MuJoCo yet
     # the two hands' fingertips only (no palm): closed, the task's weight held within 1 mm,
@@ -60,8 +55,6 @@ NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the pa
                             "(100-111 mm)",
     (215.0, "mug", "move"): "the squeeze for the worst direction (132 N) pushes the 643 g mug "
                             "out of its five fingertips: 105 mm under its weight",
-    **{(hl, "mug_mesh", "move"): "the open wrap (nothing presses from the far side): out "
-                                 "under every load (101-114 mm)" for hl in (165.0, 190.0)},
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
     # fingertip pulp by IK; the mug's thumb the same way; the hook with fewer fingers through
     # the handle when those that fit cannot pass): not held yet
@@ -71,9 +64,6 @@ NOT_HELD = {  # the wrap covers 125° of the bottle with the thumb beside the pa
                             "12.7 N, below the 23.5 N its weight needs: docs/holding.md)",
     (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 55 deg (one finger "
                              "through the handle, as at HL 190)",
-    # planned since contacts take the witness direction at an edge and the mesh's signed
-    # distance is exact (it was refused: a contact read 87° off its pad's normal on the rim)
-    (215.0, "mug_mesh", "move"): "dropped: 108 mm, 45 deg (1 of 7 held)",
     # planned since the key's bow is pinched between the thumb's pulp and the index's radial
     # side with the wrist placed for it (branch key): two point contacts twist about the line
     # through them (NOT_CLOSED); held at HL 165 (7 of 7)
@@ -177,11 +167,23 @@ def test_plans_hold_in_mujoco(planned, hl, hb, obj, task):
     assert r.held, str(r)
 
 
-@pytest.mark.plan("bottle", "move")
+@pytest.mark.plan("joystick", "pull")
 def test_the_planner_prefers_a_grasp_that_holds(planned):
+    from dataclasses import replace
+    from types import MappingProxyType
+
+    from handsym import Hand
+    from handsym.grasp import plan
     from handsym.grasp.assess import prefer_holding
 
-    drops = cached_plan(planned, 190.0, 90.0, "bottle", "move")
+    # the bottle's wrap square to the palm (oblique_deg 0: the thumb beside the palm, the
+    # wrap's far side open), which MuJoCo squeezes out of the hand (112 mm under -y)
+    bottle = LIBRARY["bottle"]
+    spec = bottle.grasps["move"]
+    square = replace(spec, options=MappingProxyType({**spec.options, "oblique_deg": 0.0}))
+    drops = plan(Hand(), replace(bottle, grasps=MappingProxyType({**bottle.grasps,
+                                                                  "move": square})),
+                 "move", verify=False)
     holds = cached_plan(planned, 190.0, 90.0, "joystick", "pull")
     chosen = prefer_holding(drops, lambda: [drops, holds])
     assert chosen.verified and chosen.object == "joystick"
