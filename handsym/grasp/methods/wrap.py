@@ -109,13 +109,9 @@ def _thumb(hand, obj, T, q, others, side, opposed):
                        for ma in np.linspace(*hand.joint_limits[j_ma], 5)])
     Q = np.repeat(q[None], len(starts), axis=0)
     Q[:, [j_abd, j_cf, j_ma]] = starts
-    k0 = list(hand.finger_joints("thumb")).index(JOINT_NAMES.index("thumb_mcp_flex"))
-    Q = Q[chain_clearance(obj, hand, Q, T, "thumb", k0) >= -PENETRATION_TOL]  # not inside
     # MCP, then IP (the tip curled round), then MCP again: the proximal phalanx back onto
     # the part when the curled tip left it
-    Q, touched = _close_batch(hand, obj, T, Q, ("thumb_mcp_flex", "thumb_ip_flex",
-                                                "thumb_mcp_flex"))
-    Q = Q[touched]
+    Q = _close_batch(hand, obj, T, Q, ("thumb_mcp_flex", "thumb_ip_flex", "thumb_mcp_flex"))
     if not len(Q):
         return None
     # ranked by the normal where the thumb is nearest the part (one batched query), then
@@ -139,36 +135,33 @@ _SWEEP, _BISECT = 16, 12
 def _close_batch(hand, obj, T, Q, names):
     """:func:`close_joint` for many thumb postures at once: each of the thumb's joints
     ``names`` in turn flexed from its angle in ``Q`` (N, 25) until the chain beyond it first
-    touches the object. Returns the closed postures and which touched at all (not starting
-    inside the object)."""
+    touches the object (a chain already touching stays). Returns the closed postures of
+    those that touched (none that started inside the object)."""
     Q = Q.copy()
     alive = np.ones(len(Q), bool)
     touched = np.zeros(len(Q), bool)
     for name in names:
         j = JOINT_NAMES.index(name)
         k0 = list(hand.finger_joints("thumb")).index(j)
-        hi = hand.joint_limits[j, 1]
         idx = np.nonzero(alive)[0]
+        d0 = chain_clearance(obj, hand, Q[idx], T, "thumb", k0)
+        alive[idx[d0 < -PENETRATION_TOL]] = False
+        touched[idx[(d0 <= 0.0) & (d0 >= -PENETRATION_TOL)]] = True
+        idx = idx[d0 > 0.0]  # clear of the part: flexed until it touches
         if not len(idx):
-            break
-        s = np.linspace(0.0, 1.0, _SWEEP)
-        grid = Q[idx, j][:, None] + s[None] * (hi - Q[idx, j])[:, None]  # (n, S)
-        QQ = np.repeat(Q[idx], _SWEEP, axis=0)
+            continue
+        hi = hand.joint_limits[j, 1]
+        s = np.linspace(0.0, 1.0, _SWEEP)[1:]
+        grid = Q[idx, j][:, None] + s[None] * (hi - Q[idx, j])[:, None]  # (n, S - 1)
+        QQ = np.repeat(Q[idx], len(s), axis=0)
         QQ[:, j] = grid.ravel()
-        d = chain_clearance(obj, hand, QQ, T, "thumb", k0).reshape(len(idx), _SWEEP)
-        inside = d[:, 0] < -PENETRATION_TOL
-        alive[idx[inside]] = False
-        hit = d <= 0.0
-        first = np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
-        free = (first < 0) & ~inside
-        Q[idx[free], j] = hi
-        at0 = (first == 0) & ~inside
-        touched[idx[at0]] = True
-        sel = (first > 0) & ~inside
-        if sel.any():
-            rows = idx[sel]
-            a = grid[sel, first[sel] - 1]
-            b = grid[sel, first[sel]]
+        hit = chain_clearance(obj, hand, QQ, T, "thumb", k0).reshape(len(idx), len(s)) <= 0.0
+        some = hit.any(axis=1)
+        Q[idx[~some], j] = hi
+        if some.any():
+            rows, first = idx[some], hit[some].argmax(axis=1)
+            a = np.where(first > 0, grid[some, np.maximum(first - 1, 0)], Q[rows, j])
+            b = grid[some, first]
             for _ in range(_BISECT):
                 mid = 0.5 * (a + b)
                 Qm = Q[rows].copy()
@@ -178,7 +171,7 @@ def _close_batch(hand, obj, T, Q, names):
                 a = np.where(inn, a, mid)
             Q[rows, j] = a
             touched[rows] = True
-    return Q, touched & alive
+    return Q[touched & alive]
 
 
 def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
