@@ -104,8 +104,13 @@ def _thumb(hand, obj, T, q, others, side, opposed):
     m = np.mean(rest, axis=0)
     m = m / max(np.linalg.norm(m), 1e-12)
     j_cf, j_ma = JOINT_NAMES.index("thumb_cmc_flex"), JOINT_NAMES.index("thumb_mcp_abd")
-    starts = np.array([(a, cf, ma) for a in abds
-                       for cf in np.linspace(*hand.joint_limits[j_cf], 7)
+    # the starts that can wrap round: CMC ab/ad in the half of its range away from the
+    # fingers (nearer them the thumb lies over the index and meets the part beside the
+    # palm) and CMC flexed palmarly (extended, the thumb points away from a part in the
+    # palm); of the whole 5 × 7 grid, every thumb the bottle's and the mesh mug's plans at
+    # three sizes took lay there
+    starts = np.array([(a, cf, ma) for a in abds[2:]
+                       for cf in np.linspace(*hand.joint_limits[j_cf], 7) if cf >= 0.0
                        for ma in np.linspace(*hand.joint_limits[j_ma], 5)])
     Q = np.repeat(q[None], len(starts), axis=0)
     Q[:, [j_abd, j_cf, j_ma]] = starts
