@@ -219,13 +219,24 @@ def test_every_command_has_a_working_help(capsys):
         assert capsys.readouterr().out.startswith("usage: handsym "), name
 
 
-def test_grasp_headline_carries_the_mechanics_verdict(capsys):
-    # the HL 165 hand's wrap of the bottle: every check passes, its statics cannot hold the
-    # bottle's weight (benchmarks/holding_table.py: infeasible); the joystick's can
-    assert main(["grasp", "bottle", "--task", "move", "--hl", "165", "--hb", "75"]) == 0
+def test_grasp_headline_carries_the_mechanics_verdict(capsys, tmp_path):
+    # the HL 165 hand's wrap of the bottle square to the palm (its file without oblique_deg:
+    # the thumb beside the palm): every check passes, its statics cannot hold the bottle's
+    # weight (too heavy: 114 N of the middle); the joystick's can
+    from importlib.resources import files
+
+    text = (files("handsym") / "data" / "objects" / "bottle.toml").read_text()
+    square = tmp_path / "bottle.toml"
+    square.write_text("\n".join(line for line in text.splitlines()
+                                if not line.startswith("oblique_deg")))
+    assert main(["grasp", str(square), "--task", "move", "--hl", "165", "--hb", "75"]) == 0
     head = capsys.readouterr().out.splitlines()[0]
     assert head.startswith("bottle, task move: PG on the body") and \
         head.endswith("; the contacts cannot hold its load (statics, below)"), head
+    # the shipped bottle's oblique wrap (the thumb round its far side) holds it
+    assert main(["grasp", "bottle", "--task", "move", "--hl", "165", "--hb", "75"]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    assert head.startswith("bottle, task move: PG on the body") and ";" not in head, head
     assert main(["grasp", "joystick", "--task", "pull"]) == 0
     head = capsys.readouterr().out.splitlines()[0]
     assert head.startswith("joystick, task pull: PG on the stick") and ";" not in head, head
