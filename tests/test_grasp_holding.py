@@ -32,14 +32,11 @@ SIZES = [(190.0, 90.0), (165.0, 75.0), (215.0, 100.0)]
 NOT_CLOSED = {"TO", "PL", "PI"}
 #: force closure (with statics that hold the load, or a "too heavy" verdict) implied but not
 #: reached by today's plans, with the measured reason (docs/holding.md)
-OPEN_TODAY: dict = {
-    (190.0, "mug", "move"): "not force closure: five fingertips, every normal horizontal "
-                            "(margin -0.16 to -0.049 with 4-16 cone edges)",
-}
+OPEN_TODAY: dict = {}
 #: what does not hold today, with its measured worst drift (benchmarks/holding_table.py)
 NOT_HELD = {
-    # the bottle and the mesh mug: held since the wrap is Napier's oblique power grip with the
-    # thumb round the far side (oblique_deg; branch wrap, docs/holding.md)
+    # the bottle, the mesh mug and the mug moved: held since the wrap is Napier's oblique power
+    # grip with the thumb round the far side (oblique_deg; branch wrap, docs/holding.md)
     # planned since issue 12's planner (branch reach: the curled spread, the hook with the
     # fingers that fit, the wrap clear of the table); not held in MuJoCo yet
     # the two hands' fingertips only (no palm): closed, the task's weight held within 1 mm,
@@ -51,17 +48,14 @@ NOT_HELD = {
     # measured with NoSlip (docs/holding.md, "Why the rest do not close or hold")
     (190.0, "mug", "drink"): "dropped under the task's load: 81 mm, 97 deg (one finger "
                              "through the handle)",
-    (190.0, "mug", "move"): "no force closure with any cone count: out under every load "
-                            "(100-111 mm)",
-    (215.0, "mug", "move"): "the squeeze for the worst direction (132 N) pushes the 643 g mug "
-                            "out of its five fingertips: 105 mm under its weight",
+    # the mug moved (heavy: its oblique power grasp, the thumb round the far side; held at
+    # HL 165 and 190): the 643 g mug turns in the largest hand under -x and -y
+    (215.0, "mug", "move"): "turned under -x and -y: 6 mm 6 deg, 5 mm 7 deg (5 of 7 held)",
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
     # fingertip pulp by IK; the mug's thumb the same way; the hook with fewer fingers through
     # the handle when those that fit cannot pass): not held yet
     # (the 215 ball held once spread recentred its palm; the 190 ball turned 5.8 deg under +z
     # by MuJoCo's soft-contact creep, held since NoSlip: mjscene.NOSLIP_ITERATIONS)
-    (165.0, "mug", "move"): "dropped under its weight: 109 mm, 49 deg (the least squeeze, "
-                            "12.7 N, below the 23.5 N its weight needs: docs/holding.md)",
     (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 55 deg (one finger "
                              "through the handle, as at HL 190)",
     # planned since the key's bow is pinched between the thumb's pulp and the index's radial
