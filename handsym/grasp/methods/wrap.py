@@ -53,14 +53,10 @@ def _close(hand, obj, T, fingers, q):
     return q
 
 
-def _thumb_ok(hand, obj, qt, T, side):
-    """The thumb's contacts in posture ``qt`` when it touches on its pads without entering
-    the object or pressing into the palm or the fingers, else None."""
-    if [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"] or \
-            self_clearance(hand, qt, "thumb") < 0.0:
-        return None
-    cs = segment_contacts(hand, obj, qt, T, "thumb", side)
-    return cs if cs else None
+def _thumb_clear(hand, obj, qt, T) -> bool:
+    """Does the thumb in posture ``qt`` stay out of the object, the palm and the fingers?"""
+    return not [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"] and \
+        self_clearance(hand, qt, "thumb") >= 0.0
 
 
 def _closed_thumb(hand, obj, T, qt, names):
@@ -81,8 +77,8 @@ def _thumb(hand, obj, T, q, others, side, opposed):
     Without ``opposed`` the first start, most abducted first, whose thumb touches without
     pressing into the palm or the fingers (CMC, MCP, IP flexion closed in turn). With
     ``opposed`` (the oblique power grip) the thumb wraps round the part against the fingers
-    and the palm: of a grid of starts (CMC ab/ad, CMC flexion, MCP ab/ad; MCP and IP flexion
-    closed until contact) the posture whose contacts' mean normal is the most nearly
+    and the palm: of a grid of starts (CMC ab/ad, CMC flexion, MCP ab/ad; MCP, IP and MCP
+    again flexed until contact) the posture whose contacts' mean normal is the most nearly
     opposite to the mean of the fingers' contact normals and the palm's, i.e. the thumb
     closes the open side of the wrap, where the fingers' tips end (Napier 1956).
     """
@@ -97,7 +93,7 @@ def _thumb(hand, obj, T, q, others, side, opposed):
             qt[j_abd] = a
             qt = _closed_thumb(hand, obj, T, qt, ("thumb_cmc_flex", "thumb_mcp_flex",
                                                  "thumb_ip_flex"))
-            if qt is not None and _thumb_ok(hand, obj, qt, T, side) is not None:
+            if qt is not None and _thumb_clear(hand, obj, qt, T):
                 return qt
         return None
     rest = [c.normal for c in others if c.normal is not None] + [T[:3, 2]]  # palm: +z out
@@ -126,8 +122,10 @@ def _thumb(hand, obj, T, q, others, side, opposed):
                           chain_segments(hand, fr, "thumb")], axis=1)  # (n, k, 3)
     near = pts[np.arange(len(Q)), obj.signed_distance(pts).argmin(axis=1)]
     for i in np.argsort(object_normal(obj, near) @ m, kind="stable"):
-        cs = _thumb_ok(hand, obj, Q[i], T, side)
-        if cs is not None and all(c.face_deg <= CONTACT_CONE_DEG for c in cs):
+        if not _thumb_clear(hand, obj, Q[i], T):
+            continue
+        cs = segment_contacts(hand, obj, Q[i], T, "thumb", side)
+        if cs and all(c.face_deg <= CONTACT_CONE_DEG for c in cs):
             return Q[i]
     return None
 
@@ -231,9 +229,9 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                                  "(ab/ad) so that they lie side by side")
                 break
         if "thumb" in fingers:
-            best = _thumb(hand, obj, T, q, [c for f in closing
-                                           for c in segment_contacts(hand, obj, q, T, f, side)],
-                          side, opposed)
+            others = [c for f in closing for c in segment_contacts(hand, obj, q, T, f, side)] \
+                if opposed else []
+            best = _thumb(hand, obj, T, q, others, side, opposed)
             if best is None:
                 notes.append("the thumb finds no contact; it is left extended")
             else:
