@@ -185,6 +185,11 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     fanned out a little where neighbouring fingers would press through each other. The
     thumb closes the same way from a palmar-abducted start (the first start whose thumb
     touches the object without pressing into the palm or the fingers).
+
+    With the grasp's option ``oblique_deg`` (deg, default 0) the hand is turned by that angle
+    about the palm's normal, the fingers toward the thumb's side, so that the part lies
+    obliquely across the palm (Napier's power grip, J Bone Joint Surg 38B:902-913, 1956), and
+    the thumb wraps round the part's far side against the fingers (:func:`_thumb`).
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
