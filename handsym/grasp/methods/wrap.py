@@ -8,7 +8,12 @@ from handsym.body import PADS
 from handsym.grasp.methods.base import GraspMethod
 from handsym.grasp.synthesis.body import (
     CONTACT_CONE_DEG,
+    PENETRATION_TOL,
+    _axis_points,
     body_depths,
+    chain_clearance,
+    chain_segments,
+    object_normal,
     palm_standoff,
     self_clearance,
     support_height,
@@ -48,6 +53,130 @@ def _close(hand, obj, T, fingers, q):
     return q
 
 
+def _thumb_clear(hand, obj, qt, T) -> bool:
+    """Does the thumb in posture ``qt`` stay out of the object, the palm and the fingers?"""
+    return not [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"] and \
+        self_clearance(hand, qt, "thumb") >= 0.0
+
+
+def _closed_thumb(hand, obj, T, qt, names):
+    """The thumb's joints ``names`` closed in turn until contact; None if it starts inside
+    the object or touches nowhere."""
+    touched_any = False
+    for name in names:
+        qt, touched = close_joint(hand, obj, qt, T, "thumb", JOINT_NAMES.index(name))
+        if touched is None:
+            return None
+        touched_any |= bool(touched)
+    return qt if touched_any else None
+
+
+def _thumb(hand, obj, T, q, others, side, opposed):
+    """The thumb closed onto the part from a palmar-abducted start (None: no contact).
+
+    Without ``opposed`` the first start, most abducted first, whose thumb touches without
+    pressing into the palm or the fingers (CMC, MCP, IP flexion closed in turn). With
+    ``opposed`` (the oblique power grip) the thumb wraps round the part against the fingers
+    and the palm: of a grid of starts (CMC ab/ad, CMC flexion, MCP ab/ad; MCP, IP and MCP
+    again flexed until contact) the posture whose contacts' mean normal is the most nearly
+    opposite to the mean of the fingers' contact normals and the palm's, i.e. the thumb
+    closes the open side of the wrap, where the fingers' tips end (Napier 1956).
+    """
+    j_abd = JOINT_NAMES.index("thumb_cmc_abd")
+    lo_a, hi_a = hand.joint_limits[j_abd]
+    # the abducted end of CMC ab/ad first (its limit farther from 0)
+    abds = [lo_a + f * (hi_a - lo_a) if abs(hi_a) >= abs(lo_a) else hi_a - f * (hi_a - lo_a)
+            for f in (1.0, 0.75, 0.5, 0.25, 0.0)]
+    if not opposed:
+        for a in abds:
+            qt = q.copy()
+            qt[j_abd] = a
+            qt = _closed_thumb(hand, obj, T, qt, ("thumb_cmc_flex", "thumb_mcp_flex",
+                                                 "thumb_ip_flex"))
+            if qt is not None and _thumb_clear(hand, obj, qt, T):
+                return qt
+        return None
+    rest = [c.normal for c in others if c.normal is not None] + [T[:3, 2]]  # palm: +z out
+    m = np.mean(rest, axis=0)
+    m = m / max(np.linalg.norm(m), 1e-12)
+    j_cf, j_ma = JOINT_NAMES.index("thumb_cmc_flex"), JOINT_NAMES.index("thumb_mcp_abd")
+    # the starts that can wrap round: CMC ab/ad in the half of its range away from the
+    # fingers (nearer them the thumb lies over the index and meets the part beside the
+    # palm) and CMC flexed palmarly (extended, the thumb points away from a part in the
+    # palm); of the whole 5 × 7 grid, every thumb the bottle's and the mesh mug's plans at
+    # three sizes took lay there
+    starts = np.array([(a, cf, ma) for a in abds[2:]
+                       for cf in np.linspace(*hand.joint_limits[j_cf], 7) if cf >= 0.0
+                       for ma in np.linspace(*hand.joint_limits[j_ma], 5)])
+    Q = np.repeat(q[None], len(starts), axis=0)
+    Q[:, [j_abd, j_cf, j_ma]] = starts
+    # MCP, then IP (the tip curled round), then MCP again: the proximal phalanx back onto
+    # the part when the curled tip left it
+    Q = _close_batch(hand, obj, T, Q, ("thumb_mcp_flex", "thumb_ip_flex", "thumb_mcp_flex"))
+    if not len(Q):
+        return None
+    # ranked by the normal where the thumb is nearest the part (one batched query), then
+    # the first that passes the contact checks (penetration, into the hand, on its pads)
+    fr = np.einsum("ij,...jk->...ik", T, hand.frames(Q)["thumb"])
+    pts = np.concatenate([_axis_points(p0, p1) for _, p0, p1, _, _ in
+                          chain_segments(hand, fr, "thumb")], axis=1)  # (n, k, 3)
+    near = pts[np.arange(len(Q)), obj.signed_distance(pts).argmin(axis=1)]
+    for i in np.argsort(object_normal(obj, near) @ m, kind="stable"):
+        if not _thumb_clear(hand, obj, Q[i], T):
+            continue
+        cs = segment_contacts(hand, obj, Q[i], T, "thumb", side)
+        if cs and all(c.face_deg <= CONTACT_CONE_DEG for c in cs):
+            return Q[i]
+    return None
+
+
+#: steps of the closing sweep and bisections of the first contact in :func:`_close_batch`
+#: (a thumb joint's range in 16 steps, 4-5°, bisected 12 times: under 0.002°)
+_SWEEP, _BISECT = 16, 12
+
+
+def _close_batch(hand, obj, T, Q, names):
+    """:func:`close_joint` for many thumb postures at once: each of the thumb's joints
+    ``names`` in turn flexed from its angle in ``Q`` (N, 25) until the chain beyond it first
+    touches the object (a chain already touching stays). Returns the closed postures of
+    those that touched (none that started inside the object)."""
+    Q = Q.copy()
+    alive = np.ones(len(Q), bool)
+    touched = np.zeros(len(Q), bool)
+    for name in names:
+        j = JOINT_NAMES.index(name)
+        k0 = list(hand.finger_joints("thumb")).index(j)
+        idx = np.nonzero(alive)[0]
+        d0 = chain_clearance(obj, hand, Q[idx], T, "thumb", k0)
+        alive[idx[d0 < -PENETRATION_TOL]] = False
+        touched[idx[(d0 <= 0.0) & (d0 >= -PENETRATION_TOL)]] = True
+        idx = idx[d0 > 0.0]  # clear of the part: flexed until it touches
+        if not len(idx):
+            continue
+        hi = hand.joint_limits[j, 1]
+        s = np.linspace(0.0, 1.0, _SWEEP)[1:]
+        grid = Q[idx, j][:, None] + s[None] * (hi - Q[idx, j])[:, None]  # (n, S - 1)
+        QQ = np.repeat(Q[idx], len(s), axis=0)
+        QQ[:, j] = grid.ravel()
+        hit = chain_clearance(obj, hand, QQ, T, "thumb", k0).reshape(len(idx), len(s)) <= 0.0
+        some = hit.any(axis=1)
+        Q[idx[~some], j] = hi
+        if some.any():
+            rows, first = idx[some], hit[some].argmax(axis=1)
+            a = np.where(first > 0, grid[some, np.maximum(first - 1, 0)], Q[rows, j])
+            b = grid[some, first]
+            for _ in range(_BISECT):
+                mid = 0.5 * (a + b)
+                Qm = Q[rows].copy()
+                Qm[:, j] = mid
+                inn = chain_clearance(obj, hand, Qm, T, "thumb", k0) <= 0.0
+                b = np.where(inn, mid, b)
+                a = np.where(inn, a, mid)
+            Q[rows, j] = a
+            touched[rows] = True
+    return Q[touched & alive]
+
+
 def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """Figure 6.1: the palm against the part, each finger closing joint by joint.
 
@@ -56,9 +185,22 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     fanned out a little where neighbouring fingers would press through each other. The
     thumb closes the same way from a palmar-abducted start (the first start whose thumb
     touches the object without pressing into the palm or the fingers).
+
+    With the grasp's option ``oblique_deg`` (deg, default 0) the hand is turned by that angle
+    about the palm's normal, the fingers toward the thumb's side, so that the part lies
+    obliquely across the palm (Napier's power grip, J Bone Joint Surg 38B:902-913, 1956), and
+    the thumb wraps round the part's far side against the fingers (:func:`_thumb`).
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
+    oblique = np.radians(spec.options.get("oblique_deg", 0.0))
+    opposed = bool(oblique)
+    if oblique:
+        # Napier's power grip: the part lies obliquely across the palm, from the hypothenar
+        # eminence to the index's base, the fingers turned toward the thumb's side about
+        # the palm's normal (the mirror hand the other way)
+        c, s_ = np.cos(oblique), np.sin(oblique) * (-1.0 if side == "left" else 1.0)
+        R = R @ np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
     P0 = part.shape.point(*spec.at)
     long = ("index", "middle", "ring", "small")
     fr0 = hand.frames(hand.neutral_posture)
@@ -92,25 +234,9 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                                  "(ab/ad) so that they lie side by side")
                 break
         if "thumb" in fingers:
-            best = None
-            j_abd = JOINT_NAMES.index("thumb_cmc_abd")
-            lo_a, hi_a = hand.joint_limits[j_abd]
-            for frac in (1.0, 0.75, 0.5, 0.25, 0.0):
-                qt = q.copy()
-                qt[j_abd] = lo_a + frac * (hi_a - lo_a) if abs(hi_a) >= abs(lo_a) \
-                    else hi_a - frac * (hi_a - lo_a)
-                touched_any = False
-                for name in ("thumb_cmc_flex", "thumb_mcp_flex", "thumb_ip_flex"):
-                    qt, touched = close_joint(hand, obj, qt, T, "thumb", JOINT_NAMES.index(name))
-                    if touched is None:
-                        break
-                    touched_any |= bool(touched)
-                if touched is None or not touched_any:
-                    continue
-                if not [p for p in penetrations(obj, hand, qt, T) if p[0] == "thumb"] and \
-                        self_clearance(hand, qt, "thumb") >= 0.0:  # not into the palm
-                    best = qt
-                    break
+            others = [c for f in closing for c in segment_contacts(hand, obj, q, T, f, side)] \
+                if opposed else []
+            best = _thumb(hand, obj, T, q, others, side, opposed)
             if best is None:
                 notes.append("the thumb finds no contact; it is left extended")
             else:
