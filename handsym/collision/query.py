@@ -28,7 +28,6 @@ missed the nearest pair (9.57 mm found, 0.11 mm true, on the ball at HL 190), so
 
 from __future__ import annotations
 
-import itertools
 from typing import TYPE_CHECKING
 
 import coal
@@ -360,7 +359,13 @@ class HandObjectQuery:
         path on the nearest body shape)."""
         if self._mj is not None:
             d, k, part, pa, pb, n = self._mj.nearest(self._q(q), witness=True)
-            return Distance(self._piece_name(k), part, d, pa, pb, n)
+            if n is not None:
+                return Distance(self._piece_name(k), part, d, pa, pb, n)
+            # touching (the witness points coincide): the normal of the per-pair path
+            R, mid, _ = self._pose(q)
+            shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
+            got = Collider([shape]).closest(self._target, [(shape.name, part)])
+            return Distance(shape.name, part, d, pa, pb, got.normal)
         _, k, (R, mid) = self._nearest(q)
         shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
         return Collider([shape]).closest(self._target)
@@ -368,40 +373,73 @@ class HandObjectQuery:
 
 #: the part kinds the MuJoCo path models (a torus by its convex pieces)
 _MJ_KINDS = {"sphere", "cylinder", "box", "torus"}
-#: m: the first contact margin of the MuJoCo path (doubled until a pair is within it)
-_MJ_MARGIN = 0.02
-#: the MuJoCo path's GJK/EPA tolerance (m) and iterations for the nearest pairs' distances:
-#: far below the 1e-3 mm the query promises (MuJoCo's defaults, 1e-6 m and 35, which find
-#: the pairs, are about that)
+#: the MuJoCo path's GJK/EPA tolerance (m) and iterations for every distance it measures:
+#: far below the 1e-3 mm the query promises (MuJoCo's defaults, 1e-6 m and 35, leave EPA
+#: short of converging on some deep capsule-cylinder overlaps, mm off)
 _MJ_TOLERANCE, _MJ_ITERATIONS = 1e-12, 200
+#: m: a lower bound is lowered by this against its own rounding
+_MJ_SLACK = 1e-9
+#: m: the cap of the first mj_geomDistance of a query (beyond any hand–object distance)
+_MJ_FAR = 1e3
+#: m: the first margin of the bounds' collision (then the last distance + 5 mm, >= 2 mm)
+_MJ_MARGIN = 0.02
+
+
+def _enclosing_capsule(pts):
+    """(p0, p1, radius) m of a capsule containing the points (k, 3) m, hence their hull:
+    the segment along their principal axis over their extent, the radius their largest
+    distance from its line."""
+    c = pts.mean(0)
+    a = np.linalg.eigh(np.cov((pts - c).T))[1][:, -1]
+    t = (pts - c) @ a
+    off = pts - c - t[:, None] * a
+    r = float(np.sqrt((off * off).sum(1)).max())
+    return c + t.min() * a, c + t.max() * a, r
 
 
 class _MuJoCoPath:
     """The hand's exported MJCF (:func:`handsym.export.mjcf`: the same capsules and palm) and
     the object's pieces (its primitives; a torus's convex pieces as convex meshes, the hulls
-    coal takes) in one MuJoCo model: per posture ``mj_kinematics`` and ``mj_collision`` with a
-    contact margin return every hand-object pair within the margin with its signed distance,
-    midpoint and normal in one C call each. The palm's hull follows the ring and small CMC:
-    its mesh's vertices are rewritten when they move (its hull graph dropped, so that
-    MuJoCo's support function takes every vertex). Metres inside, mm out."""
+    coal takes) in one MuJoCo model. Every distance is MuJoCo's ``mj_geomDistance`` (closed
+    forms for a capsule against a sphere, a box or a capsule; GJK/EPA at a tight tolerance
+    for a cylinder and a mesh: the palm, a torus piece), asked only of the pairs whose lower
+    bound is below the best distance so far, nearest bound first, each capped at that best
+    (GJK stops once a pair is farther).
+
+    The bounds: each piece has a *bound* geom containing it (itself for a sphere or a box,
+    the capsule around a cylinder, the capsule along a torus piece's axis around its
+    vertices), in a body of its own with a free joint that never moves (MuJoCo collides no
+    two bodies welded to the world: without it the wrist's palm and the index and middle
+    metacarpals would be skipped). Per posture ``mj_kinematics`` places the body and
+    ``mj_collision`` of the capsules against the bound geoms (closed forms in C; the object
+    itself is out of it) returns every pair within a margin with its distance, a lower bound
+    of the pair's. The palm against each piece: the largest gap along its hull's face
+    normals (at the neutral posture; any direction bounds) between the piece's extent and
+    the palm's vertices. The palm's hull follows the ring and small CMC: the vertices fixed
+    in those two metacarpals are rewritten into its mesh (its geom's frame) when they move,
+    its hull graph dropped so that MuJoCo's support function takes every vertex. Metres
+    inside, mm out."""
 
     def __init__(self, hand, obj, W_obj, palm_vertices):
         """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q."""
         import xml.etree.ElementTree as ET
 
         import mujoco
+        from scipy.spatial import ConvexHull
 
         from handsym.export import mjcf, quaternion
 
         self._mj = mujoco
         root = ET.fromstring(mjcf(hand.model, hand.wrist_pose))
-        names = set(_body.shape_names()) | {"palm"}
+        capsules = set(_body.shape_names())
         for g in root.find("worldbody").iter("geom"):
-            if g.get("name") not in names:  # the knuckles' balls: not the body's shapes
+            if g.get("name") not in capsules:  # the knuckles' balls, the palm (bound apart)
                 g.set("contype", "0")
                 g.set("conaffinity", "0")
-        asset = root.find("asset")
-        body = ET.SubElement(root.find("worldbody"), "body", name="handsym_object")
+        asset, world = root.find("asset"), root.find("worldbody")
+        body = ET.SubElement(world, "body", name="handsym_object")
+        bounds = ET.SubElement(world, "body", name="handsym_bounds")
+        ET.SubElement(bounds, "freejoint", name="handsym_bounds")
         self._parts = []
         for name, part in obj.parts.items():
             s = part.shape
@@ -409,182 +447,243 @@ class _MuJoCoPath:
             t = (W_obj[:3, :3] @ s.center + W_obj[:3, 3]) / 1000.0
             at = {"pos": " ".join(map(repr, t.tolist())),
                   "quat": " ".join(repr(float(x)) for x in quaternion(R)),
-                  "contype": "1", "conaffinity": "2", "group": "3",
-                  # MuJoCo bounds each body's geoms for its broadphase with the margins it
-                  # compiles: a wide one here, the one in use set on the model below
-                  "margin": "1"}
+                  "contype": "0", "conaffinity": "0", "group": "3"}
             if s.kind == "sphere":
                 specs = [{"type": "sphere", "size": repr(float(s.radius) / 1000.0)}]
+                cover = [dict(specs[0], **at)]
             elif s.kind == "cylinder":
-                specs = [{"type": "cylinder", "size": f"{float(s.radius) / 1000.0!r} "
-                                                      f"{float(s.height) / 2000.0!r}"}]
+                rho, eta = float(s.radius) / 1000.0, float(s.height) / 2000.0
+                specs = [{"type": "cylinder", "size": f"{rho!r} {eta!r}"}]
+                a = R[:, 2] * eta
+                cover = [{"type": "capsule", "size": repr(rho),
+                          "fromto": " ".join(map(repr, np.r_[t - a, t + a].tolist()))}]
             elif s.kind == "box":
                 specs = [{"type": "box", "size": " ".join(
                     repr(float(e) / 2000.0) for e in s.extent)}]
+                cover = [dict(specs[0], **at)]
             elif s.kind == "torus":
-                specs = []
+                specs, cover = [], []
                 for i, pts in enumerate(s.convex_pieces()):
                     mesh = f"handsym_{name}_{i}"
+                    local = np.asarray(pts, dtype=float) / 1000.0
                     ET.SubElement(asset, "mesh", name=mesh, vertex=" ".join(
-                        map(repr, (np.asarray(pts, dtype=float) / 1000.0).ravel().tolist())))
+                        map(repr, local.ravel().tolist())))
                     specs.append({"type": "mesh", "mesh": mesh})
+                    p0, p1, r = _enclosing_capsule(local @ R.T + t)
+                    cover.append({"type": "capsule", "size": repr(r + _MJ_SLACK),
+                                  "fromto": " ".join(map(repr, np.r_[p0, p1].tolist()))})
             else:
                 raise InputError(f"no MuJoCo geometry for a {s.kind!r} part")
-            for spec in specs:
-                ET.SubElement(body, "geom", name=f"handsym_{name}_{len(self._parts)}",
-                              **spec, **at)
+            for spec, c in zip(specs, cover):
+                k = len(self._parts)
+                ET.SubElement(body, "geom", name=f"handsym_{name}_{k}", **spec, **at)
+                c = {key: v for key, v in c.items()
+                     if key not in ("contype", "conaffinity", "group")}
+                ET.SubElement(bounds, "geom", name=f"handsym_bound_{k}", contype="1",
+                              conaffinity="2", group="4", **c)
                 self._parts.append(name)
-        m = self._m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
-        self._d = mujoco.MjData(m)
-        gid = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i): i for i in range(m.ngeom)}
-        self._objects = np.array([gid[f"handsym_{n}_{k}"] for k, n in enumerate(self._parts)])
-        self._object_of = {int(g): n for g, n in zip(self._objects, self._parts)}
-        self._first_object = int(self._objects.min())  # the hand's geoms come first
-        # pairs that GJK/EPA decides (see nearest): a cylinder, a mesh
-        self._refine = np.isin(m.geom_type, [mujoco.mjtGeom.mjGEOM_CYLINDER,
-                                             mujoco.mjtGeom.mjGEOM_MESH])
-        # hand geom id -> the query's shape index (capsules as shape_names, then the palm)
-        order = list(_body.shape_names()) + ["palm"]
-        self._shape_of = {gid[n]: k for k, n in enumerate(order)}
-        self._qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                                 n)] for n in JOINT_NAMES])
-        self._palm = gid["palm"]
-        mesh = m.geom_dataid[self._palm]
-        # no hull graph for the palm: MuJoCo's support function then takes every vertex, so
-        # that they can be rewritten
-        m.mesh_graphadr[mesh] = -1
-        a, n = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
-        if n != len(palm_vertices(hand.neutral_posture)):
-            raise RuntimeError(f"MuJoCo kept {n} of the palm's vertices")
-        self._palm_rows = slice(int(a), int(a + n))
-        # each palm vertex is fixed in the body of its metacarpal (the ring's and the small's
-        # move with their CMC joints; the thumb's two with the wrist): its coordinates there
         q0 = hand.neutral_posture
-        V = palm_vertices(q0)  # (k, 3) mm, world
-        self._d.qpos[self._qadr] = q0
-        mujoco.mj_kinematics(m, self._d)
-        owner = np.full(n, m.geom_bodyid[self._palm])
-        for f, k in (("index", 0), ("middle", 1), ("ring", 2), ("small", 3)):
-            owner[k:32:4] = m.geom_bodyid[gid[f"{f}_metacarpal"]]
-        self._owner = owner
-        xp, xm = self._d.xpos[owner] * 1000.0, self._d.xmat[owner].reshape(-1, 3, 3)
-        self._local = np.einsum("nji,nj->ni", xm, V - xp)  # mm, in each owner body
-        # MuJoCo's arrays as numpy views (each attribute access builds one: ~1 us)
-        self._views = (self._d.xmat, self._d.xpos, m.mesh_vert, self._d.geom_xpos,
-                       self._d.geom_xmat)
-        # the palm's bounds for the broadphase, once: over the ring and small CMC ranges
-        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-        cmc = hand.joint_limits[_PALM_JOINTS]
-        for corner in itertools.product(*cmc):
-            q = q0.copy()
-            q[_PALM_JOINTS] = corner
-            self._d.qpos[self._qadr] = q
-            mujoco.mj_kinematics(m, self._d)
-            v = self._palm_local()
-            lo, hi = np.minimum(lo, v.min(0)), np.maximum(hi, v.max(0))
-        m.geom_aabb[self._palm] = np.r_[(lo + hi) / 2, (hi - lo) / 2 + 1e-3]
-        m.geom_rbound[self._palm] = np.linalg.norm(np.maximum(np.abs(lo), np.abs(hi))) + 1e-3
-        self._qpos, self._margins = self._d.qpos, m.geom_margin
-        self._set_margin(_MJ_MARGIN)
-        self._fromto = np.zeros(6)
-        self._ccd = (m.opt.ccd_tolerance, m.opt.ccd_iterations)  # mj_collision's (defaults)
+        V = palm_vertices(q0) * 1e-3  # (k, 3) m, world
+        self._palm_sites(root, mujoco, V, q0)
+        m = self._m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+        d = self._d = mujoco.MjData(m)
+        m.opt.ccd_tolerance, m.opt.ccd_iterations = _MJ_TOLERANCE, _MJ_ITERATIONS
+        gid = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i): i for i in range(m.ngeom)}
+        npieces = len(self._parts)
+        objects = [gid[f"handsym_{n}_{k}"] for k, n in enumerate(self._parts)]
+        covers = np.array([gid[f"handsym_bound_{k}"] for k in range(npieces)])
+        # the body's geoms by the query's shape index (capsules as shape_names, the palm)
+        hand_geoms = [gid[n] for n in _body.shape_names()] + [gid["palm"]]
+        # every (shape, piece) pair by its flat index shape * npieces + piece
+        self._pairs = [(int(h), int(o)) for h in hand_geoms for o in objects]
+        self._npieces = npieces
+        # a contact's (geom, geom), either order -> its pair
+        self._pair_of = np.full((m.ngeom, m.ngeom), -1)
+        for i, h in enumerate(hand_geoms[:-1]):
+            self._pair_of[h, covers] = self._pair_of[covers, h] = i * npieces + np.arange(npieces)
+        self._covers = covers
+        # the margin in use, on the bound geoms and on their body (MuJoCo's midphase prunes
+        # the body's tree of geoms by the body's margin, compiled as the largest of its
+        # geoms')
+        self._margins, self._body_margin = m.geom_margin, m.body_margin
+        self._bounds_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "handsym_bounds")
+        qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]
+                         for n in JOINT_NAMES])
+        # the hand's joints come first, in order (the bound geoms' free joint after them)
+        self._q = d.qpos[:len(qadr)] if np.array_equal(qadr, np.arange(len(qadr))) else None
+        self._qadr, self._qpos = qadr, d.qpos
+        self._qpos[qadr] = q0
+        mujoco.mj_kinematics(m, d)
+
+        # the palm: its hull graph dropped, so that MuJoCo's support function takes every
+        # vertex and they can be rewritten; its moving vertices last (see _palm_sites)
+        palm = gid["palm"]
+        mesh = m.geom_dataid[palm]
+        m.mesh_graphadr[mesh] = -1
+        va, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+        if nv != len(V):
+            raise RuntimeError(f"MuJoCo kept {nv} of the palm's vertices")
+        self._gx, self._gR = d.geom_xpos[palm].copy(), d.geom_xmat[palm].reshape(3, 3).copy()
+        nm = len(self._site_names)
+        self._sites = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
+                                for n in self._site_names])
+        self._site_xpos, self._mesh_vert = d.site_xpos, m.mesh_vert
+        self._moving_rows = slice(va + nv - nm, va + nv)
+        Vg = (V[self._palm_order] - self._gx) @ self._gR  # the palm's frame, MuJoCo's order
+        if not np.allclose(m.mesh_vert[va:va + nv - nm], Vg[:nv - nm], atol=1e-7):
+            raise RuntimeError("MuJoCo reordered or moved the palm's vertices")
+        self._gxR = self._gx @ self._gR
+
+        # the palm against each piece: the gap along each face normal u of its hull, the
+        # piece's least u.x less the palm's support max u.v
+        hull = ConvexHull(V)
+        Up = np.unique(np.round(hull.equations[:, :3], 9), axis=0)
+        Up /= np.linalg.norm(Up, axis=1, keepdims=True)
+        low = []
+        for o in objects:
+            kind = m.geom_type[o]
+            c, Rm, size = d.geom_xpos[o], d.geom_xmat[o].reshape(3, 3), m.geom_size[o]
+            if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                low.append(Up @ c - size[0])
+            elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+                ua = Up @ Rm[:, 2]
+                low.append(Up @ c - size[1] * np.abs(ua)
+                           - size[0] * np.sqrt(np.maximum(1.0 - ua ** 2, 0.0)))
+            elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+                low.append(Up @ c - np.abs(Up @ Rm) @ size[:3])
+            else:
+                mid = m.geom_dataid[o]
+                a, n = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
+                pts = np.asarray(m.mesh_vert[a:a + n], dtype=float) @ Rm.T + c
+                low.append((pts @ Up.T).min(0))
+        # the palm's support in its geom's frame: u.x = (gR^T u).v + u.gx
+        self._Up = (Up @ self._gR).T.copy()  # (3, k)
+        self._palm_fixed = (Vg[:nv - nm] @ self._Up).max(0)
+        self._palm_low = np.array(low) - (Up @ self._gx)[None] - _MJ_SLACK  # (pieces, k)
+        self._palm_base = len(hand_geoms[:-1]) * npieces
         self._palm_key = None
+        self._fromto = np.zeros(6)
+        self._set_margin(_MJ_MARGIN)
 
-    def _set_palm(self, q):
-        """The palm's mesh at ``q`` after mj_kinematics, rewritten when the ring or small CMC
-        moved (mm -> m, in the palm geom's frame)."""
-        key = q[_PALM_JOINTS].tobytes()
-        if key == self._palm_key:
-            return
-        self._views[2][self._palm_rows] = self._palm_local()
-        self._palm_key = key
+    def _palm_sites(self, root, mujoco, V, q0):
+        """Into the MJCF ``root``: a site at each palm vertex fixed in a moving metacarpal
+        (the ring's and the small's turn with their CMC joints; the wrist and the index
+        and middle bases do not), so that mj_kinematics places them; the palm mesh's
+        vertices reordered, those last. ``V`` (k, 3) m world at ``q0``."""
+        import xml.etree.ElementTree as ET
 
-    def _palm_local(self):
-        """The palm's vertices (k, 3) m in its geom's frame, as the bodies are posed now."""
-        xmat, xpos, _, gxpos, gxmat = self._views
-        o, g = self._owner, self._palm
-        V = np.einsum("nij,nj->ni", xmat[o].reshape(-1, 3, 3), self._local) * 1e-3 + xpos[o]
-        return (V - gxpos[g]) @ gxmat[g].reshape(3, 3)
+        m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
+        d = mujoco.MjData(m)
+        for j, name in enumerate(JOINT_NAMES):
+            d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = q0[j]
+        mujoco.mj_kinematics(m, d)
+        body = {f: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{f}_metacarpal")
+                for f in ("ring", "small")}
+        for f in ("index", "middle"):  # their metacarpal capsules sit in fixed bases
+            b = m.geom_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{f}_metacarpal")]
+            if self._moves_in(m, b):
+                raise RuntimeError(f"the {f} metacarpal moves: its palm vertices would too")
+        moving, self._site_names = [], []
+        # body.palm_vertices: 8 rows of index, middle, ring, small in turn, then the thumb's 2
+        for k, f in ((2, "ring"), (3, "small")):
+            b = body[f]
+            el = root.find(f".//body[@name='{f}_metacarpal']")
+            R, x = d.xmat[b].reshape(3, 3), d.xpos[b]
+            for i in range(k, 32, 4):
+                name = f"handsym_palm_{i}"
+                ET.SubElement(el, "site", name=name, size="0.001",
+                              pos=" ".join(map(repr, ((V[i] - x) @ R).tolist())))
+                moving.append(i)
+                self._site_names.append(name)
+        order = [i for i in range(len(V)) if i not in moving] + moving
+        mesh = root.find("asset/mesh[@name='palm']")
+        local = np.array(mesh.get("vertex").split(), dtype=float).reshape(-1, 3)
+        mesh.set("vertex", " ".join(map(repr, local[order].ravel().tolist())))
+        self._palm_order = np.array(order)
 
-    def palm_world(self):
-        """The palm's vertices (k, 3) mm in the world frame, as MuJoCo has them now."""
-        m, d = self._m, self._d
-        g = self._palm
-        v = np.asarray(m.mesh_vert[self._palm_rows], dtype=float)
-        return 1000.0 * (v @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])
-
-    def contacts(self, q):
-        """mj_kinematics + mj_collision at ``q``: MuJoCo's data with its contacts, the margin
-        widened until some pair is within it."""
-        mj, m, d = self._mj, self._m, self._d
-        self._qpos[self._qadr] = q
-        mj.mj_kinematics(m, d)
-        self._set_palm(q)
-        while True:
-            mj.mj_collision(m, d)
-            # a pair MuJoCo measures (to ~2e-3 mm) just beyond the margin may be missed: the
-            # nearest must be clear inside it
-            if d.ncon and d.contact.dist.min() < self._margin - 2e-5:
-                return d
-            self._set_margin(2.0 * self._margin)
+    @staticmethod
+    def _moves_in(m, b) -> bool:
+        """Whether body ``b`` of ``m`` turns with a joint (it or a parent has one)."""
+        while b > 0:
+            if m.body_jntnum[b]:
+                return True
+            b = m.body_parentid[b]
+        return False
 
     def _set_margin(self, margin):
         if margin > 10.0:
             raise InputError("no hand-object pair within 10 m")
         self._margin = margin
-        self._margins[self._objects] = margin
+        self._margins[self._covers] = margin
+        self._body_margin[self._bounds_body] = margin
+
+    def _set_palm(self, q):
+        """After mj_kinematics: the palm's moving vertices (MuJoCo's sites) rewritten into
+        its mesh (m, the palm geom's frame) and its lower bounds against the pieces, when
+        the ring or small CMC moved."""
+        key = q[_PALM_JOINTS].tobytes()
+        if key == self._palm_key:
+            return
+        V = self._site_xpos[self._sites] @ self._gR
+        V -= self._gxR
+        self._mesh_vert[self._moving_rows] = V
+        h = np.maximum((V @ self._Up).max(0), self._palm_fixed)
+        lb = (self._palm_low - h).max(1)
+        order = lb.argsort()
+        self._palm_cand = ((order + self._palm_base).tolist(), lb[order].tolist())
+        self._palm_key = key
 
     def nearest(self, q, witness: bool):
         """(signed distance mm, shape index, part name, point_a, point_b, normal a -> b) of
-        the nearest hand-object pair at ``q``; points and normal only with ``witness``.
+        the nearest hand-object pair at ``q``; points and normal only with ``witness``
+        (the normal None where the two points coincide: touching).
 
-        mj_collision's contacts say which pairs are nearest. A capsule against a sphere, a
-        box or a capsule is MuJoCo's closed form (as exact as coal's); where GJK/EPA decides
-        (a cylinder, a mesh: the palm, a torus's pieces) MuJoCo inflates the shapes by the
-        margin and is ~2e-3 mm off, so ``mj_geomDistance`` (GJK, EPA when they overlap, at
-        a tight tolerance) measures those pairs within 0.01 mm of the nearest again, with
-        their witness points. The next query's margin is this one's distance plus 5 mm (a
-        planner's postures come in small steps), at least 2 mm."""
-        d = self.contacts(q)
-        c = d.contact
-        dist, geoms = c.dist, c.geom
-        cand = np.flatnonzero(dist <= dist.min() + 1e-5)
-        best = None
-        for k in cand:
-            g0, g1 = int(geoms[k, 0]), int(geoms[k, 1])
-            flip = g0 >= self._first_object
-            hand_g, obj_g = (g1, g0) if flip else (g0, g1)
-            if self._refine[hand_g] or self._refine[obj_g]:
-                x, pa, pb = self._exact(d, hand_g, obj_g)
+        The margin of the bounds' collision follows the last answer (its distance + 5 mm,
+        at least 2 mm: a planner's postures come in small steps); when no pair within it is
+        nearer than it, it is widened to the best distance found (or doubled) and the new
+        pairs asked too."""
+        mj, m, d = self._mj, self._m, self._d
+        if self._q is not None:
+            self._q[:] = q
+        else:
+            self._qpos[self._qadr] = q
+        mj.mj_kinematics(m, d)
+        self._set_palm(q)
+        fromto = self._fromto if witness else None
+        pairs, dist = self._pairs, mj.mj_geomDistance
+        best, best_k, pts, seen = _MJ_FAR, -1, None, set()
+        while True:
+            mj.mj_collision(m, d)
+            if d.ncon:
+                c = d.contact
+                g, lb = c.geom, c.dist
+                order = lb.argsort()
+                cands = [(self._pair_of[g[order, 0], g[order, 1]].tolist(), lb[order].tolist()),
+                         self._palm_cand]
             else:
-                x = float(dist[k])
-                if witness:
-                    n = c.frame[k, :3] * (-0.5 * x if flip else 0.5 * x)  # a -> b, x / 2
-                    pos = c.pos[k]
-                    pa, pb = pos - n, pos + n
-                else:
-                    pa = pb = None
-            if best is None or x < best[0]:
-                best = (x, hand_g, obj_g, pa, pb, k, flip)
-        x, hand_g, obj_g, pa, pb, k, flip = best
-        self._set_margin(max(x + 0.005, 0.002))
-        out = [1000.0 * x, self._shape_of[hand_g], self._object_of[obj_g]]
+                cands = [self._palm_cand]
+            for ks, lbs in cands:
+                for k, lb in zip(ks, lbs):
+                    if lb - _MJ_SLACK >= best:
+                        break  # no pair farther by bound can be nearer
+                    if k in seen:
+                        continue
+                    seen.add(k)
+                    x = dist(m, d, *pairs[k], best, fromto)
+                    if x < best:
+                        best, best_k = x, k
+                        if witness:
+                            pts = fromto.copy()
+            if best <= self._margin:  # every pair not asked is bounded beyond it
+                break
+            self._set_margin(best if best_k >= 0 else 2.0 * self._margin)
+        self._set_margin(max(best + 0.005, 0.002))
+        shape, piece = divmod(best_k, self._npieces)
+        out = [1000.0 * best, shape, self._parts[piece]]
         if witness:
-            pa, pb = 1000.0 * pa, 1000.0 * pb
+            pa, pb = 1000.0 * pts[:3], 1000.0 * pts[3:]
             gap = pb - pa
             size = float(np.sqrt(gap @ gap))
-            if size > 1e-9:
-                n = gap / (size if x >= 0.0 else -size)
-            else:  # touching: the contact's normal
-                n = c.frame[k, :3] * (-1.0 if flip else 1.0)
+            n = gap / (size if best >= 0.0 else -size) if size > 1e-9 else None
             out += [pa, pb, n]
         return out
-
-    def _exact(self, d, hand_g, obj_g):
-        """mj_geomDistance of one hand and one object geom at a tight GJK/EPA tolerance:
-        (signed distance m, point on the hand geom, point on the object's)."""
-        opt, fromto = self._m.opt, self._fromto
-        opt.ccd_tolerance, opt.ccd_iterations = _MJ_TOLERANCE, _MJ_ITERATIONS
-        x = self._mj.mj_geomDistance(self._m, d, hand_g, obj_g, self._margin + 1.0, fromto)
-        opt.ccd_tolerance, opt.ccd_iterations = self._ccd
-        return float(x), fromto[:3].copy(), fromto[3:].copy()
