@@ -28,6 +28,7 @@ missed the nearest pair (9.57 mm found, 0.11 mm true, on the ball at HL 190), so
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import coal
@@ -79,6 +80,7 @@ def _rows():
 
 
 _ROWS = _rows()
+_Q_SHAPE = (len(JOINT_NAMES),)
 _MIRROR = np.array([-1.0, 1.0, 1.0])
 #: mm: how near the per-pair depth of a shape must be to the deepest contact's to be it
 _MATCH = 1e-3
@@ -341,6 +343,8 @@ class HandObjectQuery:
         return "palm" if k == len(self._caps) else self._names[k]
 
     def _q(self, q) -> np.ndarray:
+        if type(q) is np.ndarray and q.shape == _Q_SHAPE and q.dtype == np.float64:
+            return q
         q = np.asarray(q, dtype=float)
         if q.shape != (len(JOINT_NAMES),):
             raise InputError(f"q must have shape ({len(JOINT_NAMES)},), got {q.shape}")
@@ -381,6 +385,8 @@ _MJ_TOLERANCE, _MJ_ITERATIONS = 1e-12, 200
 _MJ_SLACK = 1e-9
 #: m: the cap of the first mj_geomDistance of a query (beyond any hand–object distance)
 _MJ_FAR = 1e3
+#: objects of at most this many pieces: the palm asked of each without its bounds
+_MJ_FEW = 3
 #: m: the first margin of the bounds' collision (then the last distance + 5 mm, >= 2 mm)
 _MJ_MARGIN = 0.02
 
@@ -498,9 +504,11 @@ class _MuJoCoPath:
         self._pairs = [(int(h), int(o)) for h in hand_geoms for o in objects]
         self._npieces = npieces
         # a contact's (geom, geom), either order -> its pair
-        self._pair_of = np.full((m.ngeom, m.ngeom), -1)
+        pair_of = np.full((m.ngeom, m.ngeom), -1)
         for i, h in enumerate(hand_geoms[:-1]):
-            self._pair_of[h, covers] = self._pair_of[covers, h] = i * npieces + np.arange(npieces)
+            pair_of[h, covers] = pair_of[covers, h] = i * npieces + np.arange(npieces)
+        # by the code g0 * ngeom + g1 (a list: a contact's pair is one Python index)
+        self._pair_of, self._code = pair_of.ravel().tolist(), np.array([m.ngeom, 1])
         self._covers = covers
         # the margin in use, on the bound geoms and on their body (MuJoCo's midphase prunes
         # the body's tree of geoms by the body's margin, compiled as the largest of its
@@ -556,12 +564,18 @@ class _MuJoCoPath:
                 a, n = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
                 pts = np.asarray(m.mesh_vert[a:a + n], dtype=float) @ Rm.T + c
                 low.append((pts @ Up.T).min(0))
-        # the palm's support in its geom's frame: u.x = (gR^T u).v + u.gx
-        self._Up = (Up @ self._gR).T.copy()  # (3, k)
-        self._palm_fixed = (Vg[:nv - nm] @ self._Up).max(0)
-        self._palm_low = np.array(low) - (Up @ self._gx)[None] - _MJ_SLACK  # (pieces, k)
-        self._palm_base = len(hand_geoms[:-1]) * npieces
-        self._palm_key = None
+        # one product per posture: the moving vertices (world, MuJoCo's sites) into the palm
+        # geom's frame (its mesh) and along each u (the palm's support)
+        UpT = Up.T
+        self._palm_A = np.hstack([self._gR, UpT])  # (3, 3 + k)
+        self._palm_b = np.r_[-self._gxR, np.zeros(len(Up))]
+        self._palm_fixed = (V[self._palm_order[:nv - nm]] @ UpT).max(0)
+        self._palm_low = np.array(low) - _MJ_SLACK  # (pieces, k)
+        self._palm_ks = list(range(len(hand_geoms[:-1]) * npieces,
+                                   len(hand_geoms) * npieces))
+        self._palm_key = self._palm_cand = None
+        self._palm_direct = [(-np.inf, k) for k in self._palm_ks]
+        self._palm_far = self._palm_reach(m, d, V, objects)
         self._fromto = np.zeros(6)
         self._set_margin(_MJ_MARGIN)
 
@@ -617,26 +631,47 @@ class _MuJoCoPath:
         self._margins[self._covers] = margin
         self._body_margin[self._bounds_body] = margin
 
-    def _set_palm(self, q):
-        """After mj_kinematics: the palm's moving vertices (MuJoCo's sites) rewritten into
-        its mesh (m, the palm geom's frame) and its lower bounds against the pieces, when
-        the ring or small CMC moved."""
-        key = q[_PALM_JOINTS].tobytes()
-        if key == self._palm_key:
-            return
-        V = self._site_xpos[self._sites] @ self._gR
-        V -= self._gxR
-        self._mesh_vert[self._moving_rows] = V
-        h = np.maximum((V @ self._Up).max(0), self._palm_fixed)
-        lb = (self._palm_low - h).max(1)
-        order = lb.argsort()
-        self._palm_cand = ((order + self._palm_base).tolist(), lb[order].tolist())
-        self._palm_key = key
+    def _palm_reach(self, m, d, V, objects) -> float:
+        """m: a lower bound of the palm's distance to the object in any posture: each
+        moving vertex is within |v - p1| + |p1 - p2| + |p2 - c| of the fixed vertices'
+        centre c, p1, p2 the anchors of the hinges it turns about (each distance is fixed
+        in one body), against each piece's bounding ball. -inf if a joint is not a hinge."""
+        mujoco = self._mj
+        nm = len(self._sites)
+        order = self._palm_order
+        fixed, moving = V[order[:-nm]], V[order[-nm:]]
+        c = fixed.mean(0)
+        reach = float(np.linalg.norm(fixed - c, axis=1).max())
+        for v, site in zip(moving, self._sites):
+            b, p, r = m.site_bodyid[site], v, 0.0
+            while b > 0:
+                for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
+                    if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE:
+                        return -np.inf
+                    r += float(np.linalg.norm(p - d.xanchor[j]))
+                    p = d.xanchor[j]
+                b = m.body_parentid[b]
+            reach = max(reach, r + float(np.linalg.norm(p - c)))
+        gaps = [np.linalg.norm(d.geom_xpos[o] - c) - m.geom_rbound[o] for o in objects]
+        return float(min(gaps)) - reach - _MJ_SLACK
+
+    def _palm(self):
+        """After mj_kinematics: the palm's moving vertices written into its mesh (m, its
+        geom's frame) and its (lower bound m, pair) against each piece (against a few
+        pieces, no bound: GJK capped at the best so far stops early on a far one)."""
+        X = self._site_xpos[self._sites] @ self._palm_A
+        X += self._palm_b
+        self._mesh_vert[self._moving_rows] = X[:, :3]
+        if self._npieces <= _MJ_FEW:
+            return self._palm_direct
+        h = X[:, 3:].max(0)
+        np.maximum(h, self._palm_fixed, out=h)
+        return list(zip((self._palm_low - h).max(1).tolist(), self._palm_ks))
 
     def nearest(self, q, witness: bool):
         """(signed distance mm, shape index, part name, point_a, point_b, normal a -> b) of
-        the nearest hand-object pair at ``q``; points and normal only with ``witness``
-        (the normal None where the two points coincide: touching).
+        the nearest hand-object pair at ``q``; points (3,) and normal only with
+        ``witness`` (the normal None where the two points coincide: touching).
 
         The margin of the bounds' collision follows the last answer (its distance + 5 mm,
         at least 2 mm: a planner's postures come in small steps); when no pair within it is
@@ -648,42 +683,55 @@ class _MuJoCoPath:
         else:
             self._qpos[self._qadr] = q
         mj.mj_kinematics(m, d)
-        self._set_palm(q)
         fromto = self._fromto if witness else None
-        pairs, dist = self._pairs, mj.mj_geomDistance
+        pairs, pair_of, dist = self._pairs, self._pair_of, mj.mj_geomDistance
         best, best_k, pts, seen = _MJ_FAR, -1, None, set()
         while True:
             mj.mj_collision(m, d)
+            cands = []
             if d.ncon:
                 c = d.contact
-                g, lb = c.geom, c.dist
-                order = lb.argsort()
-                cands = [(self._pair_of[g[order, 0], g[order, 1]].tolist(), lb[order].tolist()),
-                         self._palm_cand]
-            else:
-                cands = [self._palm_cand]
-            for ks, lbs in cands:
-                for k, lb in zip(ks, lbs):
-                    if lb - _MJ_SLACK >= best:
-                        break  # no pair farther by bound can be nearer
-                    if k in seen:
-                        continue
+                lbs, codes = c.dist, (c.geom @ self._code).tolist()
+                i = int(lbs.argmin())  # the smallest bound first, then the others below
+                k = pair_of[codes[i]]  # the best it gives, nearest first
+                if k not in seen:
                     seen.add(k)
                     x = dist(m, d, *pairs[k], best, fromto)
                     if x < best:
                         best, best_k = x, k
                         if witness:
-                            pts = fromto.copy()
+                            pts = fromto.tolist()
+                cands = [(lb, pair_of[code]) for lb, code in zip(lbs.tolist(), codes)
+                         if lb - _MJ_SLACK < best]
+            if self._palm_far < best:  # the palm may be nearer: its bounds per piece
+                key = q[_PALM_JOINTS].tobytes()  # its hull moves with these only
+                if key != self._palm_key:
+                    self._palm_cand, self._palm_key = self._palm(), key
+                cands += [c for c in self._palm_cand if c[0] < best]
+            for lb, k in sorted(cands):
+                if lb - _MJ_SLACK >= best:
+                    break  # no pair farther by bound can be nearer
+                if k in seen:
+                    continue
+                seen.add(k)
+                x = dist(m, d, *pairs[k], best, fromto)
+                if x < best:
+                    best, best_k = x, k
+                    if witness:
+                        pts = fromto.tolist()
             if best <= self._margin:  # every pair not asked is bounded beyond it
                 break
             self._set_margin(best if best_k >= 0 else 2.0 * self._margin)
         self._set_margin(max(best + 0.005, 0.002))
         shape, piece = divmod(best_k, self._npieces)
         out = [1000.0 * best, shape, self._parts[piece]]
-        if witness:
-            pa, pb = 1000.0 * pts[:3], 1000.0 * pts[3:]
-            gap = pb - pa
-            size = float(np.sqrt(gap @ gap))
-            n = gap / (size if best >= 0.0 else -size) if size > 1e-9 else None
-            out += [pa, pb, n]
+        if witness:  # in Python floats: a few numpy calls on 3-vectors cost more
+            ax, ay, az, bx, by, bz = (1000.0 * v for v in pts)
+            gx, gy, gz = bx - ax, by - ay, bz - az
+            size = math.sqrt(gx * gx + gy * gy + gz * gz)
+            n = None
+            if size > 1e-9:
+                s = size if best >= 0.0 else -size
+                n = np.array((gx / s, gy / s, gz / s))
+            out += [np.array((ax, ay, az)), np.array((bx, by, bz)), n]
         return out
