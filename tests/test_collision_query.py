@@ -52,6 +52,32 @@ def test_query_equals_the_per_pair_path(name, side, engine):
     assert signs == {True, False}  # both apart and overlapping postures were compared
 
 
+@pytest.mark.parametrize("name,side", [("joystick", "right"), ("ball", "left")])
+def test_the_palm_and_the_fixed_metacarpals_are_asked(name, side):
+    """The object at the palm (the shapes on the wrist's bodies, which no joint moves: the
+    palm, the index and middle metacarpals), the ring and small CMC beyond their limits
+    too: the query finds them nearest where the per-pair path does."""
+    rng = np.random.default_rng(7)
+    obj = load_object(name)
+    hand = Hand(side=side)
+    q0 = hand.neutral_posture
+    palm = hand.body(q0).palm_vertices.mean(axis=0)
+    W = np.eye(4)
+    W[:3, 3] = obj.center_of_mass - palm
+    hand = hand.with_wrist_pose(W)
+    Q = q0 + rng.uniform(-0.6, 0.6, (40, 25))  # not clipped to the joints' ranges
+    query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+    target = collision.object_collider(obj, np.eye(4))
+    nearest = set()
+    for q in Q:
+        want = collision.hand_collider(hand, q).closest(target)
+        got = query.closest(q)
+        assert abs(got.distance - want.distance) <= TOL
+        assert (got.shape_a, got.shape_b) == (want.shape_a, want.shape_b)
+        nearest.add(want.shape_a)
+    assert "palm" in nearest
+
+
 def test_the_engine_is_chosen_and_checked():
     hand = Hand()
     assert collision.HandObjectQuery(hand, load_object("ball")).engine == "mujoco"
