@@ -80,6 +80,8 @@ def _rows():
 
 
 _ROWS = _rows()
+#: where the per-pair path samples a capsule's axis, as fractions from p0 to p1
+_AXIS_FRACTIONS = (_AXIS_STEPS + 1.0) / 2.0
 _Q_SHAPE = (len(JOINT_NAMES),)
 _MIRROR = np.array([-1.0, 1.0, 1.0])
 #: mm: how near the per-pair depth of a shape must be to the deepest contact's to be it
@@ -184,6 +186,11 @@ class HandObjectQuery:
             o.computeAABB()
             self._objects.registerObject(o)
         self._objects.setup()
+        # mesh pieces (index, (MeshSolid, world_R_local, world_t_local)) and, per capsule,
+        # half its axis samples' spacing, its radius and a rounding slack (mm)
+        self._meshes = [(j, p.mesh) for j, p in enumerate(self._target._pieces)
+                        if p.mesh is not None]
+        self._mesh_slack = self._half / (len(_AXIS_STEPS) - 1) + self._radius + 1e-6
         self._mj = None
         if self.engine == "mujoco":
             W_obj = np.eye(4) if pose is None else np.asarray(as_rigid_transform(pose, "pose"))
@@ -246,6 +253,16 @@ class HandObjectQuery:
         s = np.clip((g * d[:, None, :]).sum(-1) / (self._length ** 2)[:, None], 0.0, 1.0)
         g -= s[..., None] * d[:, None, :]
         gaps = np.sqrt((g * g).sum(-1)) - self._radius[:, None] - t._radii[None]
+        for j, (solid, Rm, tm) in self._meshes:
+            # a mesh piece: its own signed distance at each capsule's axis samples (those the
+            # per-pair path takes inside, one query for all), less half their spacing (any
+            # axis point is within it of one; the distance is 1-Lipschitz) and the radius:
+            # the pair's value either way (clear: the surface's distance; crossing: the
+            # deepest sample's, core._query)
+            pts = p0[:, None, :] + _AXIS_FRACTIONS[:, None] * d[:, None, :]
+            sdf = solid._distance.query((pts.reshape(-1, 3) - tm) @ Rm)[0]
+            lb = sdf.reshape(len(p0), -1).min(1) - self._mesh_slack
+            np.maximum(gaps[:, j], lb, out=gaps[:, j])
         self._palm_geometry(q)
         return R, mid, gaps
 
