@@ -7,9 +7,10 @@ much less): the per-pair path (the posed body, ``collision.hand_collider(hand, q
 closest pair, ``collider.closest(object)``: the in-process baseline), then the query prepared
 once, ``collision.HandObjectQuery(hand, obj, pose, engine=...)``, ``.closest(q)`` (with
 witness points) / ``.distance(q)`` (the value): with ``engine="coal"`` (coal per body shape)
-and ``engine="mujoco"`` (one MuJoCo model of the body and the object: ``mj_kinematics`` +
-``mj_collision``; primitives only), over the same postures and with the ring and small CMC
-held at the grasp's (the palm's hull is then reused). Target (issue 12): one query ≤ 50 µs.
+and ``engine="mujoco"`` (one MuJoCo model of the body and the object: ``mj_kinematics``,
+``mj_collision`` of bound geoms for the pairs' lower bounds, ``mj_geomDistance`` of the pairs
+that can be nearest; primitives only), over the same postures and with the ring and small CMC
+held at the grasp's (the palm's bounds are then reused). Target (issue 12): one query ≤ 50 µs.
 
 Run: ``python benchmarks/bench_collision.py [N]`` (N postures per object, default 300).
 """

@@ -4,9 +4,12 @@
 
 ``engine="mujoco"`` (the default for objects of primitives): one MuJoCo model of the hand's
 exported body (:func:`handsym.export.mjcf`: the same capsules and palm) and the object's pieces;
-per posture ``mj_kinematics`` and ``mj_collision`` with a contact margin find the nearest pairs
-in C (:class:`_MuJoCoPath`), about ten times faster than coal's path below. It equals the
-per-pair path to ~5e-5 mm (``tests/test_collision_query.py``).
+per posture ``mj_kinematics`` places the body, ``mj_collision`` of the capsules against geoms
+that contain the pieces gives lower bounds of the pairs' distances in C, and
+``mj_geomDistance`` measures only the pairs whose bound is below the best so far, nearest
+bound first, each capped at that best (:class:`_MuJoCoPath`); 10-20 times faster than coal's
+path below. It equals the per-pair path to ~6e-5 mm, shape names included
+(``tests/test_collision_query.py``, the palm and the fixed metacarpals nearest too).
 
 ``engine="coal"`` (and every mesh part): the coal collision objects of the body's capsules and
 palm and coal's broadphase manager (``DynamicAABBTreeCollisionManager``) over the object's
@@ -16,7 +19,8 @@ pass, and coal is asked only about the shapes that can be nearest.
 The answer equals :meth:`Collider.closest` of ``hand_collider(hand, q)`` against
 ``object_collider(obj, pose)`` (``tests/test_collision_query.py``: over random postures, to
 1e-3 mm, EPA's tolerance): shapes are taken in order of a lower bound of their distance (each
-capsule's axis segment to each piece's bounding ball; the palm's bounding ball). When a bound
+capsule's axis segment to each piece's bounding ball, and to a mesh piece the mesh's signed
+distance at the axis samples; the palm's bounding ball). When a bound
 is negative, every shape is placed and collided with the object in one broadphase call whose
 contacts carry coal's EPA depths, the deepest of which is the answer (its shape found among the
 overlapping ones); when all are apart, each candidate shape is one broadphase distance call
