@@ -596,6 +596,13 @@ class _MuJoCoPath:
                                    len(hand_geoms) * npieces))
         self._palm_key = self._palm_cand = None
         self._palm_direct = [(-np.inf, k) for k in self._palm_ks]
+        # the pieces by part (a torus's many): the palm bounded per part first, per piece
+        # only in a part whose bound is below the best
+        parts = {}
+        for j, name in enumerate(self._parts):
+            parts.setdefault(name, []).append(j)
+        self._palm_groups = [np.array(js) for js in parts.values()]
+        self._palm_low_part = np.array([self._palm_low[js].min(0) for js in self._palm_groups])
         self._palm_far = self._palm_reach(m, d, V, objects)
         self._fromto = np.zeros(6)
         self._set_margin(_MJ_MARGIN)
@@ -686,8 +693,17 @@ class _MuJoCoPath:
         if self._npieces <= _MJ_FEW:
             return self._palm_direct
         h = X[:, 3:].max(0)
-        np.maximum(h, self._palm_fixed, out=h)
-        return list(zip((self._palm_low - h).max(1).tolist(), self._palm_ks))
+        self._palm_h = np.maximum(h, self._palm_fixed, out=h)
+        return list(zip((self._palm_low_part - h).max(1).tolist(), self._palm_groups))
+
+    def _palm_part(self, js, best):
+        """The palm's (lower bound m, pair) against the pieces ``js`` of one part, those
+        below ``best``."""
+        if len(js) == 1:
+            return [(-np.inf, self._palm_ks[js[0]])]
+        lbs = (self._palm_low[js] - self._palm_h).max(1).tolist()
+        ks = self._palm_ks
+        return [(lb, ks[j]) for lb, j in zip(lbs, js.tolist()) if lb < best]
 
     def nearest(self, q, witness: bool):
         """(signed distance mm, shape index, part name, point_a, point_b, normal a -> b) of
@@ -728,7 +744,12 @@ class _MuJoCoPath:
                 key = q[_PALM_JOINTS].tobytes()  # its hull moves with these only
                 if key != self._palm_key:
                     self._palm_cand, self._palm_key = self._palm(), key
-                cands += [c for c in self._palm_cand if c[0] < best]
+                if self._npieces <= _MJ_FEW:
+                    cands += self._palm_cand
+                else:
+                    for lb, js in self._palm_cand:
+                        if lb < best:
+                            cands += self._palm_part(js, best)
             for lb, k in sorted(cands):
                 if lb - _MJ_SLACK >= best:
                     break  # no pair farther by bound can be nearer
