@@ -529,7 +529,7 @@ class _MuJoCoPath:
         for i, h in enumerate(hand_geoms[:-1]):
             pair_of[h, covers] = pair_of[covers, h] = i * npieces + np.arange(npieces)
         # by the code g0 * ngeom + g1 (a list: a contact's pair is one Python index)
-        self._pair_of, self._code = pair_of.ravel().tolist(), np.array([m.ngeom, 1])
+        self._pair_of, self._ngeom = pair_of.ravel().tolist(), int(m.ngeom)
         self._covers = covers
         # the margin in use, on the bound geoms and on their body (MuJoCo's midphase prunes
         # the body's tree of geoms by the body's margin, compiled as the largest of its
@@ -728,8 +728,9 @@ class _MuJoCoPath:
             cands = []
             if d.ncon:
                 c = d.contact
-                lbs, codes = c.dist, (c.geom @ self._code).tolist()
-                i = int(lbs.argmin())  # the smallest bound first, then the others below
+                lbs, n = c.dist.tolist(), self._ngeom
+                codes = [g0 * n + g1 for g0, g1 in c.geom.tolist()]
+                i = lbs.index(min(lbs))  # the smallest bound first, then the others below
                 k = pair_of[codes[i]]  # the best it gives, nearest first
                 if k not in seen:
                     seen.add(k)
@@ -738,7 +739,7 @@ class _MuJoCoPath:
                         best, best_k = x, k
                         if witness:
                             pts = fromto.tolist()
-                cands = [(lb, pair_of[code]) for lb, code in zip(lbs.tolist(), codes)
+                cands = [(lb, pair_of[code]) for lb, code in zip(lbs, codes)
                          if lb - _MJ_SLACK < best]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
                 key = q[_PALM_JOINTS].tobytes()  # its hull moves with these only
@@ -775,5 +776,6 @@ class _MuJoCoPath:
             if size > 1e-9:
                 s = size if best >= 0.0 else -size
                 n = np.array((gx / s, gy / s, gz / s))
-            out += [np.array((ax, ay, az)), np.array((bx, by, bz)), n]
+            v = np.array((ax, ay, az, bx, by, bz))
+            out += [v[:3], v[3:], n]
         return out
