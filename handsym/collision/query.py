@@ -33,6 +33,7 @@ missed the nearest pair (9.57 mm found, 0.11 mm true, on the ball at HL 190), so
 from __future__ import annotations
 
 import math
+import operator
 from typing import TYPE_CHECKING
 
 import coal
@@ -87,6 +88,8 @@ _ROWS = _rows()
 #: where the per-pair path samples a capsule's axis, as fractions from p0 to p1
 _AXIS_FRACTIONS = (_AXIS_STEPS + 1.0) / 2.0
 _Q_SHAPE = (len(JOINT_NAMES),)
+#: q -> the palm's joint angles as a tuple (a dictionary key, without numpy's indexing)
+_PALM_ANGLES = operator.itemgetter(*_PALM_JOINTS.tolist())
 _MIRROR = np.array([-1.0, 1.0, 1.0])
 #: mm: how near the per-pair depth of a shape must be to the deepest contact's to be it
 _MATCH = 1e-3
@@ -742,7 +745,7 @@ class _MuJoCoPath:
                 cands = [(lb, pair_of[code]) for lb, code in zip(lbs, codes)
                          if lb - _MJ_SLACK < best]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
-                key = q[_PALM_JOINTS].tobytes()  # its hull moves with these only
+                key = _PALM_ANGLES(q)  # its hull moves with these only
                 if key != self._palm_key:
                     self._palm_cand, self._palm_key = self._palm(), key
                 if self._npieces <= _MJ_FEW:
@@ -765,7 +768,9 @@ class _MuJoCoPath:
             if best <= self._margin:  # every pair not asked is bounded beyond it
                 break
             self._set_margin(best if best_k >= 0 else 2.0 * self._margin)
-        self._set_margin(max(best + 0.005, 0.002))
+        margin = max(best + 0.005, 0.002)
+        if not 0.8 * self._margin <= margin <= 1.25 * self._margin:  # else keep it: any
+            self._set_margin(margin)  # margin gives the same answer, this one is near
         shape, piece = divmod(best_k, self._npieces)
         out = [1000.0 * best, shape, self._parts[piece]]
         if witness:  # in Python floats: a few numpy calls on 3-vectors cost more
