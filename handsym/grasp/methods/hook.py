@@ -59,6 +59,52 @@ def _fits(hand, long, opening):
     return out
 
 
+def _thumb_miss(hand, obj, part, T, prefer, within_deg: float = 60.0, tries: int = 12) -> str:
+    """Why :func:`~handsym.grasp.synthesis.curl.thumb_onto` found no contact, measured: the
+    closest the thumb's fingertip gets (fingertip IK, mm) to the pad targets of the part's
+    surface points facing ``prefer`` (within ``within_deg``; the ``tries`` nearest the thumb's
+    base), the wrist at ``T``. For the refusal only (a dozen IK solves)."""
+    from handsym.grasp.ik import finger_reach, solve_finger
+    from handsym.grasp.synthesis.body import distal_radius, pad_target
+
+    (u0, u1), (v0, v1) = part.shape.domain
+    U, V = np.meshgrid(np.linspace(u0, u1, 19), np.linspace(v0, v1, 24, endpoint=False))
+    P, N = part.shape.point(U, V).reshape(-1, 3), part.shape.normal(U, V).reshape(-1, 3)
+    P = P[N @ prefer > np.cos(np.radians(within_deg))]
+    if not len(P):
+        return f"no point of the {part.name} faces the thumb"
+    Tinv = np.linalg.inv(T)
+    PW = pad_target(obj, hand, "thumb", P) @ Tinv[:3, :3].T + Tinv[:3, 3]
+    base = hand.base_transform("thumb")[:3, 3]
+    gap = np.linalg.norm(PW - base, axis=1) - finger_reach(hand, "thumb") - distal_radius(
+        hand, "thumb")
+    near = np.argsort(gap)[:tries]
+    miss = [solve_finger(hand, "thumb", PW[i], tol=1e-2).distance for i in near]
+    lo, hi = float(min(miss)), float(max(miss))
+    if lo > 1e-2:
+        return (f"the thumb's fingertip stays {lo:.1f}-{hi:.1f} mm short of the pad targets on "
+                f"the {part.name}'s top nearest it (IK)")
+    return (f"the thumb's fingertip reaches the {part.name}'s top, but no posture puts its pad "
+            f"there clear of the {part.name}, the fingers and the support")
+
+
+def _lowest(obj, hand, q, T, skip="thumb") -> float:
+    """The height (mm) above the support of the body's lowest capsule or palm vertex, the
+    ``skip`` finger's capsules left out (:func:`~handsym.grasp.synthesis.body.support_height`
+    without them); +inf without a support."""
+    from handsym.grasp.synthesis.body import posed_arrays
+
+    s = getattr(obj, "support", None)
+    if s is None:
+        return np.inf
+    n = np.asarray(s.normal, dtype=float)
+    off = float(n @ np.asarray(s.point, dtype=float))
+    names, p0, p1, radii, _, verts = posed_arrays(hand, q, T)
+    h = np.minimum(p0 @ n, p1 @ n) - off - radii
+    keep = np.array([not nm.startswith(skip + "_") for nm in names])
+    return float(min(h[keep].min(), (verts @ n).min() - off))
+
+
 def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     """Figure 6.5: drinking from a mug: the fingers through the handle's opening, curled round
     its bar, the thumb's pad on top of the handle.
@@ -72,10 +118,13 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     height. Then each flexion joint closes from the MCP out until the phalanges beyond it
     touch the object (the circular movement of Figure 6.1, here round the bar's
     cross-section of radius ``minor_radius``); the thumb's fingertip goes on the handle's
-    surface facing the thumb side (its top). Placements nearest the file's numbers are tried
-    until the fingers that fit pass through the opening and nothing penetrates; when none
-    passes, fewer fingers (or the other phalanx) are tried, and the first fit's error is the
-    verdict when none does.
+    surface facing the thumb side (its top); a placement where it reaches no point there is
+    no grasp (the thumb cannot oppose the fingers), nor one whose palm or other fingers go
+    through the support (checked before the thumb's IK). Placements nearest the file's
+    numbers are tried until the fingers that fit pass through the opening and nothing
+    penetrates; when none passes, fewer fingers (or the other phalanx) are tried, and the
+    first fit's error is the verdict when none does (where the thumb was what failed, with
+    how far its fingertip stays short of the handle's top, :func:`_thumb_miss`).
     """
     shape = part.shape
     if getattr(shape, "kind", "") != "torus":
@@ -132,7 +181,7 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         depth0 = spec.options.get("depth", 0.8 * L if seg == "proximal" else L + 0.4 * L_mid)
         # the crossing phalanges' backs just off the wall (their axes one radius and 0.3 mm out)
         inset0 = spec.options.get("inset", (rho + 0.3) / opening)
-        last, seen = "no placement tried", None
+        last, seen, no_thumb = "no placement tried", None, None
         # the hand turned about the crossing fingers' line (round capsules: their fit unchanged)
         # so that the palm and the fingers outside the opening clear the support
         cands = sorted(((dd, ii, tt) for dd in depth0 + np.array([0.0, 8.0, -8.0, 16.0])
@@ -162,11 +211,26 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                     raise GraspError(f"the {', '.join(inside)} do not pass through the opening")
                 thumb = ""
                 if "thumb" in fingers:
+                    # the palm and the other fingers (set as they will be) already through the
+                    # support: no thumb posture mends that (saves the thumb's IK, most of
+                    # the search's time)
+                    qs = q
+                    for f in FINGER_NAMES:
+                        if f != "thumb" and (f not in fingers or f in outside):
+                            qs = free_posture(hand, obj, q_with(hand, qs, f, hand.neutral_posture[
+                                list(hand.finger_joints(f))]), T, f)
+                    low = _lowest(obj, hand, qs, T)
+                    if low < 0.0:
+                        raise GraspError(f"the hand goes {-low:.0f} mm through the support",
+                                         "support")
                     qt = thumb_onto(hand, obj, part, q, T, thumb_side)
-                    if qt is None:
-                        thumb = "; the thumb finds no contact on the handle, it is left extended"
-                    else:
-                        q, thumb = qt, "; the thumb's fingertip on top of the handle"
+                    if qt is None:  # the thumb cannot oppose the fingers: not a PH grasp
+                        no_thumb = T if no_thumb is None else no_thumb
+                        raise GraspError(f"the thumb finds no contact on the {part.name}'s top",
+                                         "reach", HandGrasp(side, T, qs, tuple(
+                                             c for f in inside for c in segment_contacts(
+                                                 hand, obj, qs, T, f, side)), ()))
+                    q, thumb = qt, "; the thumb's fingertip on top of the handle"
                 for f in FINGER_NAMES:
                     if f not in fingers or f in outside:  # beside the others, clear of the part
                         q = free_posture(hand, obj, q_with(hand, q, f, hand.neutral_posture[
@@ -192,8 +256,19 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                     f"centre, MCP joints {depth:.0f} mm before it), closed round the bar until "
                     f"contact{thumb}; touching: {', '.join(touching) or 'none'}")
             return HandGrasp(side, T, q, hg.contacts, (note,))
+        why, reason = last, "geometry"
+        if no_thumb is not None:  # the fingers passed, but the thumb reaches nothing on top
+            r = body_model(hand.model).radii[inside[0]]
+            why = (f"where the fingers pass and the hand clears the support, "
+                   f"{_thumb_miss(hand, obj, part, no_thumb, thumb_side)}"
+                   + (f"; only the {inside[0]}'s middle phalanx ({2 * r['middle']:.1f} mm "
+                      f"thick; its proximal phalanx {2 * r['proximal']:.1f} mm) fits the "
+                      f"{opening:.0f} mm between the wall and the bar, so its MCP joint is "
+                      f"{depth0:.0f} mm before the {part.name}'s plane" if seg == "middle"
+                      else ""))
+            reason = "reach"
         exc = GraspError(f"no placement passes the fingers through the {part.name}'s "
-                         f"opening ({last})", "geometry", seen)
+                         f"opening ({why})", reason, seen)
         first = first or exc
     raise first
 
