@@ -58,6 +58,10 @@ NOT_HELD = {
     # by MuJoCo's soft-contact creep, held since NoSlip: mjscene.NOSLIP_ITERATIONS)
     (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 55 deg (one finger "
                              "through the handle, as at HL 190)",
+    # planned since branch hook (refused before: the thumb cannot reach the handle's top, it
+    # goes on the rim); the statics cannot balance the weight with the two contacts
+    (215.0, "mug", "drink"): "dropped under the task's load: 94 mm, 115 deg (the index's "
+                             "middle phalanx through the handle, the thumb on the rim)",
     # planned since the key's bow is pinched between the thumb's pulp and the index's radial
     # side with the wrist placed for it (branch key): two point contacts twist about the line
     # through them (NOT_CLOSED); held at HL 165 (7 of 7)

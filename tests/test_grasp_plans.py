@@ -101,10 +101,9 @@ _EVERY = {(n, t) for n in library_names() for t in load_object(n).tasks}
 REFUSED = {
     (165.0, 75.0): set(),
     (190.0, 90.0): set(),
-    # reach: only the index's middle phalanx (20.9 mm; the proximal 22.8 mm) fits the handle's
-    # 22 mm depth, its MCP 69 mm before the handle; the thumb's fingertip stays 4.2-8.8 mm
-    # short of the handle's top (IK) wherever the hand clears the table (docs/grasping.md)
-    (215.0, 100.0): {("mug", "drink")},
+    # the mug's drink plans since branch hook: only the index's middle phalanx fits the handle,
+    # the thumb cannot reach the handle's top from there and goes on the rim (docs/grasping.md)
+    (215.0, 100.0): set(),
 }
 PLANS = _EVERY - REFUSED[(190.0, 90.0)]
 #: the cases that plan in a few seconds (the fast tier); the rest are marked slow
@@ -151,14 +150,12 @@ def test_hand_sizes_give_plans_or_countable_verdicts(planned, hl, hb, obj, task)
 
 
 @pytest.mark.slow
-@pytest.mark.plan("mug", "drink", hl=215.0)
-def test_a_refusal_shows_its_measured_checks(planned):
+def test_a_refusal_shows_its_measured_checks():
     """A refused plan lists its nearest grasp's checks with their values, the failing ones
-    among them (the mug's drink at HL 215, REFUSED)."""
-    _, p = planned("mug", "drink", 215.0, 100.0)
-    assert not p.feasible
-    # the verdict says why, measured: the thumb stays short of the handle's top (IK)
-    assert p.reason == "reach" and "mm short of the pad targets" in p.explanation
+    among them (the bottle's wrap by a thumb that cannot oppose: every library case plans at
+    the three test sizes; 2 s of CPU)."""
+    p = plan(table_q1_hand(), "bottle", "move", strict=False)
+    assert not p.feasible and p.reason == "opposition"
     names = {c.name for c in p.checks}
     assert {"penetration", "finger-finger", "contacts", "joint limits"} <= names
     assert any(not c.ok for c in p.checks) and all(

@@ -189,7 +189,18 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                         for tt in np.radians([0.0, 30.0, -30.0, 45.0, -45.0, 60.0, -60.0])),
                        key=lambda c: abs(c[2]) / math.radians(30.0) + abs(c[0] - depth0) / 8.0
                        + abs(c[1] - inset0) / 0.03)
-        for depth, inset, tilt in cands[:48]:
+        # the placements where the thumb reached nothing on the handle's top, tried again with
+        # the thumb on the object's other parts (a mug's rim) once none gives it the top
+        retry = []
+
+        def placements(cands=cands, retry=retry):
+            for c in cands[:48]:
+                yield (*c, (part,))
+            others = tuple(p for p in obj.parts.values() if p is not part)
+            for c in retry:
+                yield (*c, others)
+
+        for depth, inset, tilt, onto in placements():
             mcp_at = shape.center + inset * opening * e1 - depth * d
             T = pose(R, mcp_at - R @ anchor)
             if tilt:
@@ -223,14 +234,21 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                     if low < 0.0:
                         raise GraspError(f"the hand goes {-low:.0f} mm through the support",
                                          "support")
-                    qt = thumb_onto(hand, obj, part, q, T, thumb_side)
+                    for on in onto:
+                        qt = thumb_onto(hand, obj, on, q, T, thumb_side)
+                        if qt is not None:
+                            break
                     if qt is None:  # the thumb cannot oppose the fingers: not a PH grasp
-                        no_thumb = T if no_thumb is None else no_thumb
+                        if onto[0] is part:
+                            no_thumb = T if no_thumb is None else no_thumb
+                            retry.append((depth, inset, tilt))
                         raise GraspError(f"the thumb finds no contact on the {part.name}'s top",
                                          "reach", HandGrasp(side, T, qs, tuple(
                                              c for f in inside for c in segment_contacts(
                                                  hand, obj, qs, T, f, side)), ()))
-                    q, thumb = qt, "; the thumb's fingertip on top of the handle"
+                    q, thumb = qt, ("; the thumb's fingertip on top of the handle" if on is part
+                                    else f"; the thumb's pad on the {on.name} (the {part.name}'s "
+                                    "top is out of its reach)")
                 for f in FINGER_NAMES:
                     if f not in fingers or f in outside:  # beside the others, clear of the part
                         q = free_posture(hand, obj, q_with(hand, q, f, hand.neutral_posture[
@@ -259,8 +277,11 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         why, reason = last, "geometry"
         if no_thumb is not None:  # the fingers passed, but the thumb reaches nothing on top
             r = body_model(hand.model).radii[inside[0]]
+            elsewhere = [p.name for p in obj.parts.values() if p is not part]
             why = (f"where the fingers pass and the hand clears the support, "
                    f"{_thumb_miss(hand, obj, part, no_thumb, thumb_side)}"
+                   + (f", nor does a grasp with the thumb on the {' or '.join(elsewhere)} pass"
+                      if elsewhere else "")
                    + (f"; only the {inside[0]}'s middle phalanx ({2 * r['middle']:.1f} mm "
                       f"thick; its proximal phalanx {2 * r['proximal']:.1f} mm) fits the "
                       f"{opening:.0f} mm between the wall and the bar, so its MCP joint is "
