@@ -197,7 +197,7 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
             for c in cands[:48]:
                 yield (*c, (part,))
             others = tuple(p for p in obj.parts.values() if p is not part)
-            for c in retry:
+            for c in retry if others else ():
                 yield (*c, others)
 
         for depth, inset, tilt, onto in placements():
@@ -234,6 +234,7 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                     if low < 0.0:
                         raise GraspError(f"the hand goes {-low:.0f} mm through the support",
                                          "support")
+                    qt = None
                     for on in onto:
                         qt = thumb_onto(hand, obj, on, q, T, thumb_side)
                         if qt is not None:
@@ -242,8 +243,10 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                         if onto[0] is part:
                             no_thumb = T if no_thumb is None else no_thumb
                             retry.append((depth, inset, tilt))
-                        raise GraspError(f"the thumb finds no contact on the {part.name}'s top",
-                                         "reach", HandGrasp(side, T, qs, tuple(
+                        where = (f"{part.name}'s top" if onto[0] is part
+                                 else " or ".join(o.name for o in onto))
+                        raise GraspError(f"the thumb finds no contact on the {where}", "reach",
+                                         HandGrasp(side, T, qs, tuple(
                                              c for f in inside for c in segment_contacts(
                                                  hand, obj, qs, T, f, side)), ()))
                     q, thumb = qt, ("; the thumb's fingertip on top of the handle" if on is part
