@@ -8,7 +8,7 @@ import numpy as np
 
 from handsym.body import body_model
 from handsym.grasp.methods.base import GraspMethod
-from handsym.grasp.synthesis.body import support_height
+from handsym.grasp.synthesis.body import PENETRATION_TOL, chain_clearance, support_height
 from handsym.grasp.synthesis.checks import check_grasp
 from handsym.grasp.synthesis.curl import thumb_onto
 from handsym.grasp.synthesis.fingers import (
@@ -182,6 +182,9 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
         # the crossing phalanges' backs just off the wall (their axes one radius and 0.3 mm out)
         inset0 = spec.options.get("inset", (rho + 0.3) / opening)
         last, seen, no_thumb = "no placement tried", None, None
+        first_flex = [(f, next(k for k, j in enumerate(hand.finger_joints(f))
+                               if JOINT_NAMES[j].endswith("_flex") and "cmc" not in JOINT_NAMES[j]))
+                      for f in inside]
         # the hand turned about the crossing fingers' line (round capsules: their fit unchanged)
         # so that the palm and the fingers outside the opening clear the support
         cands = sorted(((dd, ii, tt) for dd in depth0 + np.array([0.0, 8.0, -8.0, 16.0])
@@ -209,6 +212,12 @@ def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
                 T = pose(Rt @ T[:3, :3], Rt @ (T[:3, 3] - line) + line)
             q = q_start.copy()
             try:
+                # each finger's chain beyond its MCP at the start, as close_joint tests it
+                # first: all of them before any closes (a finger's clearance does not depend
+                # on the others' angles; the same verdict, without closing the index first)
+                for f, k0 in first_flex:
+                    if chain_clearance(obj, hand, q[None], T, f, k0)[0] < -PENETRATION_TOL:
+                        raise GraspError(f"the {f} starts inside the object")
                 for f in inside:
                     for j in hand.finger_joints(f):
                         if JOINT_NAMES[j].endswith("_flex") and "cmc" not in JOINT_NAMES[j]:
