@@ -152,9 +152,9 @@ def test_hand_sizes_give_plans_or_countable_verdicts(planned, hl, hb, obj, task)
 @pytest.mark.slow
 def test_a_refusal_shows_its_measured_checks():
     """A refused plan lists its nearest grasp's checks with their values, the failing ones
-    among them (the bottle's wrap by a thumb that cannot oppose: every library case plans at
-    the three test sizes; 2 s of CPU)."""
-    p = plan(table_q1_hand(), "bottle", "move", strict=False)
+    among them (the ball's hold by a thumb that cannot oppose: every library case plans at
+    the three test sizes; 5 s of CPU)."""
+    p = plan(table_q1_hand(), "ball", "hold", strict=False)
     assert not p.feasible and p.reason == "opposition"
     names = {c.name for c in p.checks}
     assert {"penetration", "finger-finger", "contacts", "joint limits"} <= names
