@@ -136,20 +136,24 @@ Figure 6.5: drink, normal, light → the handle (PH3, thumb, index, middle, ring
 held as a person drinks: the index, middle and ring pass through the handle's opening and
 curl round its bar, the thumb's fingertip on top of the handle (method `hook`).
 Figure 6.6: move, normal, heavy → a power grasp of the side (PG).
-Figure 6.7: move, hot → the top with precision (PH4, ρ = 80 mm).
+Figure 6.7: move, hot, normal → the top with precision (PH4, ρ = 80 mm).
 
-The decisions are the thesis's. With the body, two of the three grasps are made:
+The decisions are the thesis's. With the body, all three grasps are made:
 * 6.5 is made with fewer fingers through the handle than the thesis draws: the shipped
   handle's 44 × 22 mm opening fits one finger with a body at HB 90 (the fingers are 17-22 mm
   thick), so the index passes through and curls round the bar while the middle and ring curl
   outside it, under the handle (the thesis's skeleton fingers, lines, pass through it three
   abreast);
-* 6.6 is made as the thesis draws it;
+* 6.6 is made as the thesis draws it, as an oblique wrap: the hand turned 30° about the
+  palm's normal (the mug's `oblique_deg`, Napier's oblique power grip) so that the thumb
+  closes round the far side of the mug;
 * 6.7 is made: the four fingers curled onto the top, the thumb's fingertip pulp on the rim
   across from them (its pad's centre cannot face the top; docs/grasping.md, `spread`).
 
-Neither 6.5 nor 6.6 holds the mug in MuJoCo yet (the physics line of each explanation gives the
-drift; issue 13): the verdicts are shown, not hidden.
+6.6 holds the mug in MuJoCo (7 of 7 runs); 6.5's hook and 6.7's fingertips on the top do not
+yet (the physics line of each explanation gives the drift; docs/holding.md says why the
+ring-shaped handle turns: issue 13).
+The verdicts are shown, not hidden.
 
 Renders of 6.5 and 6.6: each segment is drawn as a capsule of its width; x marks a contact target on the
 surface, o the point the finger reached.
@@ -159,7 +163,7 @@ figure("""
 figs = {}
 for fig_no, task, attrs in (("6.5", "drink", dict(temperature="normal", weight="light")),
                             ("6.6", "move", dict(temperature="normal", weight="heavy")),
-                            ("6.7", "move", dict(temperature="hot"))):
+                            ("6.7", "move", dict(temperature="hot", weight="normal"))):
     p = plan(hand, mug, task, strict=False, **attrs)
     figs[fig_no] = p
     print(f"--- Figure {fig_no} ---")
@@ -376,10 +380,11 @@ fingers (PL4, the largest pull Section 5.5 defines) hooked round the lever, the 
 hand must not go through (the `support` check). Both pass every check.
 
 The physics check (MuJoCo, `plan(..., verify=True)`, the default) is a separate verdict: it
-holds the door handle's pull and the joystick's, and drops the bottle's wrap, which the squeeze
-pushes out of its open side (the fingers cover 125° of the bottle, the thumb lies beside the
-palm; each explanation's `physics:` line, docs/holding.md). This notebook records that verdict
-and doesn't assert it.
+holds the door handle's pull, the joystick's and the bottle's wrap (an oblique wrap, the hand
+turned 30° about the palm's normal so that the thumb closes round the far side; square across
+the palm, the thumb could only lie beside it and the squeeze pushed the bottle out of the
+open side; each explanation's `physics:` line, docs/holding.md). This notebook records that
+verdict and doesn't assert it.
 """)
 
 figure("""
@@ -432,9 +437,10 @@ md("""
   of the thesis (which checks no penetration).
 * The thesis judges a grasp on the skeleton (the fingertip point on the surface, segments as
   lines). The project checks it on the body (pads on the surface, no penetration, crossing or
-  opposition failure), so for this model the planner refuses the ball's hold (`reach`) and
-  the mug's hot move (`opposition`), and makes the mug's drink with
-  one finger through the handle instead of three. The decisions stay the thesis's. docs/grasping.md, "What the body checks changed",
+  opposition failure), so for this model the ball's hold is not on the equator (the fingers
+  curled onto the ball, the thumb's fingertip pulp across from them), the mug's hot move puts
+  the thumb's pulp on the rim, and the mug's drink passes one finger through the handle
+  instead of three. The decisions stay the thesis's. docs/grasping.md, "What the body checks changed",
   tabulates what changed.
 * Pull uses four fingers (PL4, the largest pull Section 5.5 defines: "one, two, three, or four
   fingers"); Section 5.7's "we always use five fingers, similar to pulling" (said of push, PS5)
