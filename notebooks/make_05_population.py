@@ -206,20 +206,19 @@ md("""
 ## Closing note
 
 * The tables above are today's verdicts of main's planner (body checks, statics, MuJoCo);
-  they are recomputed on every run. At this notebook's last run the screwdriver was the one
-  object the hands could use: all 12 sampled hands and the 5 family hands tried turn it (until
-  the mesh's signed distance was exact, 2 of those 5, B3 and B5, and 14-20 % of the sample:
-  the others failed the contacts check, a finger's side on the handle's flutes, which the old
-  distance's errors near edges put there). No hand held the mesh mug (it drops in MuJoCo or
-  is too weak), the mug or the bottle: the mug's one-finger hook is too weak for the load at every hand that makes it (the two
-  family hands that cannot put the thumb on top of the handle fail on `opposition`; it failed on
-  the handle's opening for 8 of the 12 until the hook learned to pass fewer fingers through
-  it; docs/grasping.md says why no finger supports the handle from below); the bottle's wrap passes the checks and statics for two hands in
-  three and then drops in MuJoCo (the fingers cover about 125° of it and nothing presses on
-  the far side). These are findings about today's grasps (issues 12-13), not about the
-  population: as the grasps improve, the shares, the reasons and the failing family members
-  will follow. (An earlier run, before the body checks, found the bottle's statics failing
-  for the shortest hands only, HL ≤ 176 mm: the kind of size limit this study exists to find.)
+  they are recomputed on every run. At this notebook's last run every sampled hand moved the
+  bottle and turned the screwdriver, 8 of 12 moved the mesh mug (the other 4 too weak for its
+  load: the contacts cannot balance it within the fingers' strength), and none drank from the
+  mug by its handle (too weak: the hook's contacts on the ring-shaped handle all push through
+  its axis, so nothing but friction resists the mug's turn about it; docs/holding.md). The
+  bottle and the mesh mug were held by none until the wrap became oblique (the hand turned
+  30° about the palm's normal, so that the thumb closes round the far side; before, the
+  fingers covered about 125° of the bottle and the squeeze pushed it out of the open side);
+  the screwdriver by 2 of the 5 family hands until the mesh's signed distance was exact. These
+  are findings about today's grasps (issues 12-13), not about the population: as the grasps
+  improve, the shares, the reasons and the failing family members will follow. (An earlier
+  run, before the body checks, found the bottle's statics failing for the shortest hands
+  only, HL ≤ 176 mm: the kind of size limit this study exists to find.)
 * 12 hands give an interval of 24 points even at 0 % or 100 %; `handsym population mug --task
   drink --n 2000` narrows it to 0.2 points (Wilson, 0/2000: 0-0.19 %).
 * The ANSUR II statistics are computed from the survey's public data (4082 men, 1986 women;
