@@ -361,9 +361,10 @@ def test_workspace_volume_study():
 @pytest.mark.slow
 def test_default_local_cluster_of_processes_gives_the_serial_results():
     hands = _hands(4)
-    # the bottle moved: a second a hand (the mug's drink takes five), and today its verdicts
-    # differ between the hands (too weak; drops the object in MuJoCo)
-    study = Accommodation("bottle", "move")
+    # the door handle pulled: a third of a second a hand with its physics (the bottle, held
+    # since the oblique wrap, runs all seven MuJoCo runs: 1.5 s); the rows carry each hand's
+    # HL and HB, so a mixed-up order of the results shows
+    study = Accommodation("door_handle", "pull")
     serial = run(study, hands, workers=0, progress=False)
     pd.testing.assert_frame_equal(run(study, hands, workers=2, chunk_size=1, progress=False),
                                   serial)
