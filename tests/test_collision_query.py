@@ -115,3 +115,68 @@ def test_query_rejects_a_batch():
     query = collision.HandObjectQuery(hand, load_object("ball"))
     with pytest.raises(InputError, match="q must have shape"):
         query.distance(np.zeros((2, 25)))
+
+
+@pytest.mark.parametrize("name,seed,palm_nearest", [("joystick", 2, True),
+                                                    ("mug", 1, False)])
+def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
+    """Postures in small steps (a planner's), the object 40 mm off the palm's centre: the
+    palm's bounds and distance at one set of ring and small CMC angles are kept for the next
+    postures while its vertices cannot have moved enough to be nearer than the best pair,
+    and made anew when they can; the answers stay the per-pair path's (the palm nearest at
+    most joystick steps, at none of the mug's)."""
+    obj = load_object(name)
+    hand = Hand()
+    q0 = hand.neutral_posture
+    u = np.random.default_rng(seed).normal(size=3)
+    W = np.eye(4)
+    W[:3, 3] = obj.center_of_mass - hand.body(q0).palm_vertices.mean(axis=0) \
+        + 40.0 * u / np.linalg.norm(u)
+    hand = hand.with_wrist_pose(W)
+    steps = np.cumsum(np.random.default_rng(3).uniform(-0.01, 0.01, (80, 25)), axis=0)
+    query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+    path = query._mj
+    made = []
+    palm = path._palm
+    path._palm = lambda: made.append(1) or palm()
+    target = collision.object_collider(obj, np.eye(4))
+    nearest = []
+    for q in q0 + steps:  # ~0.3 deg a step per joint
+        want = collision.hand_collider(hand, q).closest(target)
+        got = query.closest(q)
+        assert abs(got.distance - want.distance) <= TOL
+        assert abs(query.distance(q) - want.distance) <= TOL
+        assert (got.shape_a, got.shape_b) == (want.shape_a, want.shape_b)
+        nearest.append(want.shape_a)
+    assert 0 < len(made) < len(steps)  # the bounds were made, and kept for some steps
+    assert ("palm" in nearest) == palm_nearest
+
+
+@pytest.mark.parametrize("name,seed", [("joystick", 2), ("ball", 1)])
+def test_the_palms_kept_bounds_follow_the_cmc(name, seed):
+    """Only the ring and small CMC turning, in steps of 0.6 deg to beyond their limits, the
+    object 60 mm off the palm's centre: a finger is nearest first, then the palm as it
+    arches. The bounds kept between steps are lowered by how far its vertices can have
+    moved (with them not lowered, 42 of the joystick's and 46 of the ball's 60 answers were
+    wrong)."""
+    obj = load_object(name)
+    hand = Hand()
+    q0 = hand.neutral_posture
+    u = np.random.default_rng(seed).normal(size=3)
+    W = np.eye(4)
+    W[:3, 3] = obj.center_of_mass - hand.body(q0).palm_vertices.mean(axis=0) \
+        + 60.0 * u / np.linalg.norm(u)
+    hand = hand.with_wrist_pose(W)
+    cmc = [k for k, n in enumerate(hand.joint_names) if n.startswith(("ring_cmc", "small_cmc"))]
+    Q = np.repeat(q0[None], 60, axis=0)
+    Q[:, cmc] += np.linspace(0.0, 0.6, 60)[:, None]
+    query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+    target = collision.object_collider(obj, np.eye(4))
+    nearest = []
+    for q in Q:
+        want = collision.hand_collider(hand, q).closest(target)
+        assert abs(query.distance(q) - want.distance) <= TOL
+        got = query.closest(q)
+        assert (got.shape_a, got.shape_b) == (want.shape_a, want.shape_b)
+        nearest.append(want.shape_a)
+    assert nearest[0] != "palm" and nearest[-1] == "palm"

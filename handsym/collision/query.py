@@ -409,8 +409,9 @@ _MJ_TOLERANCE, _MJ_ITERATIONS = 1e-12, 200
 _MJ_SLACK = 1e-9
 #: m: the cap of the first mj_geomDistance of a query (beyond any hand–object distance)
 _MJ_FAR = 1e3
-#: objects of at most this many pieces: the palm asked of each without its bounds
-_MJ_FEW = 3
+#: m: how far beyond the best so far the palm's distance is measured (its bound for the
+#: postures near: the planner's come in small steps)
+_MJ_AHEAD = 0.02
 #: m: the first margin of the bounds' collision (then the last distance + 5 mm, >= 2 mm)
 _MJ_MARGIN = 0.02
 
@@ -560,7 +561,6 @@ class _MuJoCoPath:
         self._sites = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
                                 for n in self._site_names])
         self._site_xpos, self._mesh_vert = d.site_xpos, m.mesh_vert
-        self._moving_rows = slice(va + nv - nm, va + nv)
         Vg = (V[self._palm_order] - self._gx) @ self._gR  # the palm's frame, MuJoCo's order
         if not np.allclose(m.mesh_vert[va:va + nv - nm], Vg[:nv - nm], atol=1e-7):
             raise RuntimeError("MuJoCo reordered or moved the palm's vertices")
@@ -588,25 +588,42 @@ class _MuJoCoPath:
                 a, n = m.mesh_vertadr[mid], m.mesh_vertnum[mid]
                 pts = np.asarray(m.mesh_vert[a:a + n], dtype=float) @ Rm.T + c
                 low.append((pts @ Up.T).min(0))
-        # one product per posture: the moving vertices (world, MuJoCo's sites) into the palm
-        # geom's frame (its mesh) and along each u (the palm's support)
+        # one product per posture: the moving vertices (world, MuJoCo's sites, read as one
+        # slice of site_xpos: rows of other sites between them are dropped below) into the
+        # palm geom's frame (its mesh) and along each u (the palm's support), into a buffer
         UpT = Up.T
         self._palm_A = np.hstack([self._gR, UpT])  # (3, 3 + k)
-        self._palm_b = np.r_[-self._gxR, np.zeros(len(Up))]
+        s0, s1 = int(self._sites.min()), int(self._sites.max()) + 1
+        self._site_span = slice(s0, s1)
+        self._palm_X = np.zeros((s1 - s0, 3 + len(Up)))
+        # the rows of the span that are no palm vertex (other sites): their support replaced
+        # by the fixed vertices' (which the palm's support includes anyway)
+        self._palm_other = [i - s0 for i in range(s0, s1) if i not in set(self._sites.tolist())]
         self._palm_fixed = (V[self._palm_order[:nv - nm]] @ UpT).max(0)
+        if self._palm_other:
+            self._palm_X[self._palm_other, 3:] = self._palm_fixed
+        else:  # one more row carries the fixed vertices' support
+            self._palm_X = np.vstack([self._palm_X, np.r_[np.zeros(3), self._palm_fixed]])
+        self._palm_Xm = self._palm_X[:s1 - s0]  # the product's rows (a C-contiguous view)
+        self._palm_U = self._palm_X[:, 3:]
+        # the mesh rows written from the buffer's rows, as runs of consecutive sites
+        runs, va_m = [], va + nv - nm
+        for j, site in enumerate(self._sites.tolist()):
+            if runs and site == runs[-1][1] + s0 and va_m + j == runs[-1][3]:
+                runs[-1][1] += 1
+                runs[-1][3] += 1
+            else:
+                runs.append([site - s0, site - s0 + 1, va_m + j, va_m + j + 1])
+        self._palm_runs = [(slice(a, b), slice(c, e)) for a, b, c, e in runs]
         self._palm_low = np.array(low) - _MJ_SLACK  # (pieces, k)
+        self._palm_gap = np.empty_like(self._palm_low)
         self._palm_ks = list(range(len(hand_geoms[:-1]) * npieces,
                                    len(hand_geoms) * npieces))
-        self._palm_key = self._palm_cand = None
-        self._palm_direct = [(-np.inf, k) for k in self._palm_ks]
-        # the pieces by part (a torus's many): the palm bounded per part first, per piece
-        # only in a part whose bound is below the best
-        parts = {}
-        for j, name in enumerate(self._parts):
-            parts.setdefault(name, []).append(j)
-        self._palm_groups = [np.array(js) for js in parts.values()]
-        self._palm_low_part = np.array([self._palm_low[js].min(0) for js in self._palm_groups])
+        # the CMC angles of the palm's bounds, and of the vertices in its mesh
+        self._palm_key = self._mesh_key = None
+        self._palm_lbs = None
         self._palm_far = self._palm_reach(m, d, V, objects)
+        self._palm_levers = self._palm_lever_arms(m, d, V)
         self._fromto = np.zeros(6)
         self._set_margin(_MJ_MARGIN)
 
@@ -686,27 +703,65 @@ class _MuJoCoPath:
         gaps = [np.linalg.norm(d.geom_xpos[o] - c) - m.geom_rbound[o] for o in objects]
         return float(min(gaps)) - reach - _MJ_SLACK
 
-    def _palm(self):
-        """After mj_kinematics: the palm's moving vertices written into its mesh (m, its
-        geom's frame) and its (lower bound m, pair) against each piece (against a few
-        pieces, no bound: GJK capped at the best so far stops early on a far one)."""
-        X = self._site_xpos[self._sites] @ self._palm_A
-        X += self._palm_b
-        self._mesh_vert[self._moving_rows] = X[:, :3]
-        if self._npieces <= _MJ_FEW:
-            return self._palm_direct
-        h = X[:, 3:].max(0)
-        self._palm_h = np.maximum(h, self._palm_fixed, out=h)
-        return list(zip((self._palm_low_part - h).max(1).tolist(), self._palm_groups))
+    def _palm_lever_arms(self, m, d, V):
+        """Per chain of hinges the palm's moving vertices turn about: [(k, r)], k the
+        joint's place in the palm's angles (``_PALM_ANGLES``), r (m) a bound of a vertex's
+        distance from the joint's anchor (|v - p1| + |p1 - p2| ..., each fixed in one body):
+        a change of the angles by dk moves each vertex at most sum(r |dk|) (a chord is
+        shorter than its arc). None if a joint on the way is not one of those hinges."""
+        mujoco = self._mj
+        place = {JOINT_NAMES[j]: i for i, j in enumerate(_PALM_JOINTS.tolist())}
+        nm = len(self._sites)
+        chains = {}
+        for v, site in zip(V[self._palm_order[-nm:]], self._sites):
+            b, p, r, arm = m.site_bodyid[site], v, 0.0, []
+            while b > 0:
+                for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
+                    name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+                    if m.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE or name not in place:
+                        return None
+                    r += float(np.linalg.norm(p - d.xanchor[j]))
+                    p = d.xanchor[j]
+                    arm.append((place[name], r))
+                b = m.body_parentid[b]
+            ks = tuple(k for k, _ in arm)
+            old = chains.get(ks, [0.0] * len(ks))
+            chains[ks] = [max(a, r) for a, (_, r) in zip(old, arm)]
+        return [list(zip(ks, rs)) for ks, rs in chains.items()]
 
-    def _palm_part(self, js, best):
-        """The palm's (lower bound m, pair) against the pieces ``js`` of one part, those
-        below ``best``."""
-        if len(js) == 1:
-            return [(-np.inf, self._palm_ks[js[0]])]
-        lbs = (self._palm_low[js] - self._palm_h).max(1).tolist()
-        ks = self._palm_ks
-        return [(lb, ks[j]) for lb, j in zip(lbs, js.tolist()) if lb < best]
+    def _palm_near(self, key, best) -> bool:
+        """Whether the palm may be nearer than ``best`` (m) at the angles ``key``, from its
+        bounds at the last angles they were made for: each less the farthest its vertices
+        have moved since (:meth:`_palm_lever_arms`). Else the bounds are kept."""
+        ref = self._palm_key
+        if ref is None or self._palm_levers is None:
+            return True
+        moved = 0.0
+        for chain in self._palm_levers:
+            x = 0.0
+            for k, r in chain:
+                x += r * abs(key[k] - ref[k])
+            if x > moved:
+                moved = x
+        return self._palm_min - moved < best
+
+    def _palm(self):
+        """After mj_kinematics: the palm's lower bound (m) against each piece, a list by
+        piece: the largest gap along its hull's face normals (the palm's moving vertices
+        projected on them, in the buffer, for :meth:`_palm_mesh` too)."""
+        np.dot(self._site_xpos[self._site_span], self._palm_A, out=self._palm_Xm)
+        for i in self._palm_other:
+            self._palm_X[i, 3:] = self._palm_fixed
+        g = np.subtract(self._palm_low, self._palm_U.max(0), out=self._palm_gap)
+        return g.max(1).tolist()
+
+    def _palm_mesh(self):
+        """The palm's moving vertices (the buffer of :meth:`_palm`) into its mesh (m, its
+        geom's frame): only before the palm's exact distance is asked."""
+        X, V, b = self._palm_X, self._mesh_vert, self._gxR
+        for rows, mesh in self._palm_runs:
+            V[mesh] = X[rows, :3] - b
+        self._mesh_key = self._palm_key
 
     def nearest(self, q, witness: bool):
         """(signed distance mm, shape index, part name, point_a, point_b, normal a -> b) of
@@ -725,6 +780,7 @@ class _MuJoCoPath:
         mj.mj_kinematics(m, d)
         fromto = self._fromto if witness else None
         pairs, pair_of, dist = self._pairs, self._pair_of, mj.mj_geomDistance
+        palm0 = self._palm_ks[0]
         best, best_k, pts, seen = _MJ_FAR, -1, None, set()
         while True:
             mj.mj_collision(m, d)
@@ -746,21 +802,31 @@ class _MuJoCoPath:
                          if lb - _MJ_SLACK < best]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
                 key = _PALM_ANGLES(q)  # its hull moves with these only
-                if key != self._palm_key:
-                    self._palm_cand, self._palm_key = self._palm(), key
-                if self._npieces <= _MJ_FEW:
-                    cands += self._palm_cand
-                else:
-                    for lb, js in self._palm_cand:
-                        if lb < best:
-                            cands += self._palm_part(js, best)
+                if key != self._palm_key and self._palm_near(key, best):
+                    self._palm_lbs, self._palm_key = self._palm(), key
+                    self._palm_min = min(self._palm_lbs)
+                if key == self._palm_key:  # else farther than best by the old bounds
+                    cands += [(lb, k) for lb, k in zip(self._palm_lbs, self._palm_ks)
+                              if lb < best]
             for lb, k in sorted(cands):
                 if lb - _MJ_SLACK >= best:
                     break  # no pair farther by bound can be nearer
                 if k in seen:
                     continue
                 seen.add(k)
-                x = dist(m, d, *pairs[k], best, fromto)
+                if k >= palm0:
+                    if self._mesh_key != self._palm_key:
+                        self._palm_mesh()  # the palm's exact distance: its vertices first
+                    # capped beyond the best: at the bounds' angles the distance (or the
+                    # cap, below it) is the pair's best bound, for the postures whose
+                    # palm moved less than the cap's lead since (_palm_near)
+                    x = dist(m, d, *pairs[k], best + _MJ_AHEAD, fromto)
+                    lbs = self._palm_lbs
+                    if x > lbs[k - palm0]:
+                        lbs[k - palm0] = x
+                        self._palm_min = min(lbs)
+                else:
+                    x = dist(m, d, *pairs[k], best, fromto)
                 if x < best:
                     best, best_k = x, k
                     if witness:
