@@ -138,7 +138,7 @@ def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
     path = query._mj
     made = []
     palm = path._palm
-    path._palm = lambda: made.append(1) or palm()
+    path._palm = lambda key: made.append(1) or palm(key)
     target = collision.object_collider(obj, np.eye(4))
     nearest = []
     for q in q0 + steps:  # ~0.3 deg a step per joint

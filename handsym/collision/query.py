@@ -409,6 +409,8 @@ _MJ_TOLERANCE, _MJ_ITERATIONS = 1e-12, 200
 _MJ_SLACK = 1e-9
 #: m: the cap of the first mj_geomDistance of a query (beyond any hand–object distance)
 _MJ_FAR = 1e3
+#: objects of at most this many pieces: the palm asked of each without its bounds
+_MJ_FEW = 3
 #: m: how far beyond the best so far the palm's distance is measured (its bound for the
 #: postures near: the planner's come in small steps)
 _MJ_AHEAD = 0.02
@@ -519,6 +521,9 @@ class _MuJoCoPath:
         m = self._m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
         d = self._d = mujoco.MjData(m)
         m.opt.ccd_tolerance, m.opt.ccd_iterations = _MJ_TOLERANCE, _MJ_ITERATIONS
+        # no midphase: the bounds' body has few geoms, and its tree's pruning costs more than
+        # it saves (the same contacts)
+        m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
         gid = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i): i for i in range(m.ngeom)}
         npieces = len(self._parts)
         objects = [gid[f"handsym_{n}_{k}"] for k, n in enumerate(self._parts)]
@@ -606,6 +611,10 @@ class _MuJoCoPath:
             self._palm_X = np.vstack([self._palm_X, np.r_[np.zeros(3), self._palm_fixed]])
         self._palm_Xm = self._palm_X[:s1 - s0]  # the product's rows (a C-contiguous view)
         self._palm_U = self._palm_X[:, 3:]
+        # the moving vertices in the palm geom's frame less its offset: the product's first
+        # columns, or (few pieces: no bounds) a product of their own
+        self._palm_Y = self._palm_X[:, :3] if npieces > _MJ_FEW else np.zeros((s1 - s0, 3))
+        self._palm_Z = np.zeros((s1 - s0, 3))
         # the mesh rows written from the buffer's rows, as runs of consecutive sites
         runs, va_m = [], va + nv - nm
         for j, site in enumerate(self._sites.tolist()):
@@ -622,6 +631,9 @@ class _MuJoCoPath:
         # the CMC angles of the palm's bounds, and of the vertices in its mesh
         self._palm_key = self._mesh_key = None
         self._palm_lbs = None
+        # the pieces by part, as index ranges (a torus's many pieces: one test first)
+        starts = [j for j in range(npieces) if j == 0 or self._parts[j] != self._parts[j - 1]]
+        self._palm_parts = list(zip(starts, starts[1:] + [npieces]))
         self._palm_far = self._palm_reach(m, d, V, objects)
         self._palm_levers = self._palm_lever_arms(m, d, V)
         self._fromto = np.zeros(6)
@@ -745,10 +757,17 @@ class _MuJoCoPath:
                 moved = x
         return self._palm_min - moved < best
 
-    def _palm(self):
-        """After mj_kinematics: the palm's lower bound (m) against each piece, a list by
-        piece: the largest gap along its hull's face normals (the palm's moving vertices
-        projected on them, in the buffer, for :meth:`_palm_mesh` too)."""
+    def _palm(self, key):
+        """After mj_kinematics, the ring and small CMC at angles ``key``: the palm's lower
+        bound (m) against each piece, a list by piece: the largest gap along its hull's face
+        normals (the palm's moving vertices projected on them, in the buffer, for
+        :meth:`_palm_mesh` too). Against a few pieces none (GJK capped at the best so far
+        stops early on a far one: cheaper than the bounds) and the vertices into the mesh."""
+        if self._npieces <= _MJ_FEW:
+            np.dot(self._site_xpos[self._site_span], self._gR, out=self._palm_Y)
+            self._palm_key = key
+            self._palm_mesh()
+            return [-np.inf] * self._npieces
         np.dot(self._site_xpos[self._site_span], self._palm_A, out=self._palm_Xm)
         for i in self._palm_other:
             self._palm_X[i, 3:] = self._palm_fixed
@@ -758,9 +777,10 @@ class _MuJoCoPath:
     def _palm_mesh(self):
         """The palm's moving vertices (the buffer of :meth:`_palm`) into its mesh (m, its
         geom's frame): only before the palm's exact distance is asked."""
-        X, V, b = self._palm_X, self._mesh_vert, self._gxR
+        Z, V = self._palm_Z, self._mesh_vert
+        np.subtract(self._palm_Y, self._gxR, out=Z)  # in float64: a ufunc casting is slower
         for rows, mesh in self._palm_runs:
-            V[mesh] = X[rows, :3] - b
+            V[mesh] = Z[rows]
         self._mesh_key = self._palm_key
 
     def nearest(self, q, witness: bool):
@@ -803,11 +823,17 @@ class _MuJoCoPath:
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
                 key = _PALM_ANGLES(q)  # its hull moves with these only
                 if key != self._palm_key and self._palm_near(key, best):
-                    self._palm_lbs, self._palm_key = self._palm(), key
+                    self._palm_lbs, self._palm_key = self._palm(key), key
                     self._palm_min = min(self._palm_lbs)
-                if key == self._palm_key:  # else farther than best by the old bounds
-                    cands += [(lb, k) for lb, k in zip(self._palm_lbs, self._palm_ks)
-                              if lb < best]
+                # else farther than best by the old bounds; by part (a torus's many pieces)
+                if key == self._palm_key and self._palm_min < best:
+                    lbs, ks = self._palm_lbs, self._palm_ks
+                    for a, b in self._palm_parts:
+                        if b - a == 1:
+                            if lbs[a] < best:
+                                cands.append((lbs[a], ks[a]))
+                        elif min(lbs[a:b]) < best:
+                            cands += [(lbs[j], ks[j]) for j in range(a, b) if lbs[j] < best]
             for lb, k in sorted(cands):
                 if lb - _MJ_SLACK >= best:
                     break  # no pair farther by bound can be nearer
@@ -843,10 +869,11 @@ class _MuJoCoPath:
             ax, ay, az, bx, by, bz = (1000.0 * v for v in pts)
             gx, gy, gz = bx - ax, by - ay, bz - az
             size = math.sqrt(gx * gx + gy * gy + gz * gz)
-            n = None
-            if size > 1e-9:
+            if size > 1e-9:  # one array, three views
                 s = size if best >= 0.0 else -size
-                n = np.array((gx / s, gy / s, gz / s))
-            v = np.array((ax, ay, az, bx, by, bz))
-            out += [v[:3], v[3:], n]
+                v = np.array((ax, ay, az, bx, by, bz, gx / s, gy / s, gz / s))
+                out += [v[:3], v[3:6], v[6:]]
+            else:
+                v = np.array((ax, ay, az, bx, by, bz))
+                out += [v[:3], v[3:], None]
         return out
