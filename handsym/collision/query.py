@@ -572,9 +572,12 @@ class _MuJoCoPath:
         self._gxR = self._gx @ self._gR
 
         # the palm against each piece: the gap along each face normal u of its hull, the
-        # piece's least u.x less the palm's support max u.v
+        # piece's least u.x less the palm's support max u.v (any u bounds), and along the
+        # direction from the palm's centre to each piece's (a cylinder's nearest side may
+        # face no face normal: the mug's body was bounded at -1 to -12 mm, 9.5 mm away)
         hull = ConvexHull(V)
-        Up = np.unique(np.round(hull.equations[:, :3], 9), axis=0)
+        toward = np.array([d.geom_xpos[o] for o in objects]) - V.mean(0)
+        Up = np.vstack([np.unique(np.round(hull.equations[:, :3], 9), axis=0), toward])
         Up /= np.linalg.norm(Up, axis=1, keepdims=True)
         low = []
         for o in objects:
