@@ -447,11 +447,14 @@ class _MuJoCoPath:
     ``mj_collision`` of the capsules against the bound geoms (closed forms in C; the object
     itself is out of it) returns every pair within a margin with its distance, a lower bound
     of the pair's. The palm against each piece: the largest gap along its hull's face
-    normals (at the neutral posture; any direction bounds) between the piece's extent and
-    the palm's vertices. The palm's hull follows the ring and small CMC: the vertices fixed
-    in those two metacarpals are rewritten into its mesh (its geom's frame) when they move,
-    its hull graph dropped so that MuJoCo's support function takes every vertex. Metres
-    inside, mm out."""
+    normals and the direction from its centre to the piece's (at the neutral posture; any
+    direction bounds) between the piece's extent and the palm's vertices (none against at
+    most 3 pieces: GJK directly), kept for the next postures less how far its vertices can
+    have moved since (and raised to its exact distance where that was measured). The palm's
+    hull follows the ring and small CMC: the vertices fixed in those two metacarpals are
+    rewritten into its mesh (its geom's frame) before its exact distance is asked, its hull
+    graph dropped so that MuJoCo's support function takes every vertex. Metres inside, mm
+    out."""
 
     def __init__(self, hand, obj, W_obj, palm_vertices):
         """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q."""
