@@ -117,6 +117,17 @@ def test_query_rejects_a_batch():
         query.distance(np.zeros((2, 25)))
 
 
+def _palm_off_the_object(obj, seed: int, mm: float) -> Hand:
+    """A hand whose palm's centre (neutral posture) is ``mm`` from the object's centre of
+    mass, in a random direction of ``seed``."""
+    hand = Hand()
+    u = np.random.default_rng(seed).normal(size=3)
+    W = np.eye(4)
+    W[:3, 3] = obj.center_of_mass - hand.body(hand.neutral_posture).palm_vertices.mean(axis=0) \
+        + mm * u / np.linalg.norm(u)
+    return hand.with_wrist_pose(W)
+
+
 @pytest.mark.parametrize("name,seed,palm_nearest", [("joystick", 2, True),
                                                     ("mug", 1, False)])
 def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
@@ -126,13 +137,8 @@ def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
     and made anew when they can; the answers stay the per-pair path's (the palm nearest at
     most joystick steps, at none of the mug's)."""
     obj = load_object(name)
-    hand = Hand()
+    hand = _palm_off_the_object(obj, seed, 40.0)
     q0 = hand.neutral_posture
-    u = np.random.default_rng(seed).normal(size=3)
-    W = np.eye(4)
-    W[:3, 3] = obj.center_of_mass - hand.body(q0).palm_vertices.mean(axis=0) \
-        + 40.0 * u / np.linalg.norm(u)
-    hand = hand.with_wrist_pose(W)
     steps = np.cumsum(np.random.default_rng(3).uniform(-0.01, 0.01, (80, 25)), axis=0)
     query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
     path = query._mj
@@ -160,13 +166,8 @@ def test_the_palms_kept_bounds_follow_the_cmc(name, seed):
     moved (with them not lowered, 42 of the joystick's and 46 of the ball's 60 answers were
     wrong)."""
     obj = load_object(name)
-    hand = Hand()
+    hand = _palm_off_the_object(obj, seed, 60.0)
     q0 = hand.neutral_posture
-    u = np.random.default_rng(seed).normal(size=3)
-    W = np.eye(4)
-    W[:3, 3] = obj.center_of_mass - hand.body(q0).palm_vertices.mean(axis=0) \
-        + 60.0 * u / np.linalg.norm(u)
-    hand = hand.with_wrist_pose(W)
     cmc = [k for k, n in enumerate(hand.joint_names) if n.startswith(("ring_cmc", "small_cmc"))]
     Q = np.repeat(q0[None], 60, axis=0)
     Q[:, cmc] += np.linspace(0.0, 0.6, 60)[:, None]

@@ -90,19 +90,9 @@ def _thumb_miss(hand, obj, part, T, prefer, within_deg: float = 60.0, tries: int
 
 def _lowest(obj, hand, q, T, skip="thumb") -> float:
     """The height (mm) above the support of the body's lowest capsule or palm vertex, the
-    ``skip`` finger's capsules left out (:func:`~handsym.grasp.synthesis.body.support_height`
-    without them); +inf without a support."""
-    from handsym.grasp.synthesis.body import posed_arrays
-
-    s = getattr(obj, "support", None)
-    if s is None:
-        return np.inf
-    n = np.asarray(s.normal, dtype=float)
-    off = float(n @ np.asarray(s.point, dtype=float))
-    names, p0, p1, radii, _, verts = posed_arrays(hand, q, T)
-    h = np.minimum(p0 @ n, p1 @ n) - off - radii
-    keep = np.array([not nm.startswith(skip + "_") for nm in names])
-    return float(min(h[keep].min(), (verts @ n).min() - off))
+    ``skip`` finger's capsules left out (:func:`~handsym.grasp.synthesis.body.support_height`);
+    +inf without a support."""
+    return support_height(obj, hand, q, T, skip=skip)
 
 
 def hook(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:

@@ -297,10 +297,12 @@ def self_clearance(hand: Hand, q, finger: str, others=None) -> float:
 SELF_TOL = 2.0 * PADS["distal"].depth
 
 
-def support_height(obj, hand: Hand, q, T, finger: str | None = None) -> float:
+def support_height(obj, hand: Hand, q, T, finger: str | None = None,
+                   skip: str | None = None) -> float:
     """The height (mm) of the body's lowest point above the object's support plane (object
     frame; +inf without a support): exact for capsules and the palm's hull against a plane,
-    their end points' (vertices') heights less the radius. ``finger``: only its capsules."""
+    their end points' (vertices') heights less the radius. ``finger``: only its capsules;
+    ``skip``: the whole body but that finger's capsules."""
     s = getattr(obj, "support", None)
     if s is None:
         return np.inf
@@ -310,4 +312,6 @@ def support_height(obj, hand: Hand, q, T, finger: str | None = None) -> float:
     h = np.minimum(p0 @ n, p1 @ n) - off - radii
     if finger is not None:
         return float(min(h[k] for k, nm in enumerate(names) if nm.startswith(finger + "_")))
+    if skip is not None:
+        h = h[np.array([not nm.startswith(skip + "_") for nm in names])]
     return float(min(h.min(), (verts @ n).min() - off))
