@@ -33,7 +33,6 @@ virtual machine and is what the rest of handsym calls.
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import hashlib
 import importlib
@@ -54,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from handsym.backend_c import WRAPPER_VERSION, build_functions, c_source, soa_source
-from handsym.backend_cache import cache_dir, key_lock, prune
+from handsym.backend_cache import LOAD_ERRORS, cache_dir, key_lock, load_or_build, prune
 from handsym.cores import cores
 from handsym.errors import HandsymError
 
@@ -410,45 +409,20 @@ def load(module: str, progress=None) -> CompiledModule:
 
 @cache
 def _load_cached(module: str, key: str, directory: Path) -> CompiledModule:
+    """The library of a cache entry whose size :func:`backend_cache.load_or_build` checked
+    (one load per process: ``dlopen`` goes by the path)."""
     meta = json.loads((directory / f"{module}-{key}.json").read_text())
-    so = directory / f"{module}-{key}.so"
-    # a truncated library would not fail to load but crash the process (SIGBUS) when used
-    if so.stat().st_size != meta["so_bytes"]:
-        raise ValueError(f"{so.name} has {so.stat().st_size} bytes, {meta['so_bytes']} were "
-                         "written (truncated or replaced)")
-    return CompiledModule(module, so, meta)
+    return CompiledModule(module, directory / f"{module}-{key}.so", meta)
 
 
 def _load(module, key, compiler, directory, progress) -> CompiledModule:
-    so, meta = directory / f"{module}-{key}.so", directory / f"{module}-{key}.json"
     with _load_lock:
         try:
-            directory.mkdir(parents=True, exist_ok=True)
-            with key_lock(directory, module, key):  # other processes: one compiles
-                compiled = False
-                if not meta.exists() or not so.exists():
-                    _compile(module, compiler, key, directory, progress)
-                    compiled = True
-                try:
-                    lib = _load_cached(module, key, directory)
-                except (OSError, ValueError, KeyError) as exc:
-                    if compiled:
-                        raise
-                    # in the cache but not loadable (damaged, truncated): compile once more
-                    (progress or _stderr)(f"handsym: the cached '{module}' library does not "
-                                          f"load ({exc}); compiling it again")
-                    so.unlink(missing_ok=True)
-                    meta.unlink(missing_ok=True)
-                    _compile(module, compiler, key, directory, progress)
-                    compiled = True
-                    lib = _load_cached(module, key, directory)
-            if compiled:
-                prune(directory, module, keep=key)
-            else:
-                with contextlib.suppress(OSError):  # a read-only cache is still usable
-                    os.utime(meta)  # "used": what pruning goes by
-            return lib
-        except (OSError, ValueError, KeyError) as exc:
+            return load_or_build(
+                directory, module, key,
+                lambda: _compile(module, compiler, key, directory, progress),
+                lambda so, info: _load_cached(module, key, directory), progress or _stderr)
+        except LOAD_ERRORS as exc:
             # unwritable cache folder, a library the loader refuses, damaged metadata
             raise CompileError(f"cannot build or load the compiled {module!r} functions in "
                                f"{directory}: {exc}") from exc

@@ -5,13 +5,17 @@ See :mod:`handsym.backend` (its docstring describes the cache as a whole).
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
+import json
 import os
 import shutil
 import time
+from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["KEEP_PER_MODULE", "PRUNE_AFTER_DAYS", "cache_dir", "key_lock", "prune"]
+__all__ = ["KEEP_PER_MODULE", "PRUNE_AFTER_DAYS", "cache_dir", "key_lock", "load_or_build",
+           "prune"]
 
 #: Pruning (after each compile): keep a module's most recently used entries, delete the others
 #: once unused for this long (another virtualenv sharing the cache may still use them).
@@ -81,3 +85,47 @@ def prune(directory: Path, module: str, keep: str, now: float | None = None) -> 
         except FileNotFoundError:
             pass
     return deleted
+
+
+#: What opening a cached library may raise when it is damaged (its loader's errors too).
+LOAD_ERRORS = (OSError, ValueError, KeyError, AttributeError, RuntimeError)
+
+
+def load_or_build(directory: Path, module: str, key: str, build: Callable[[], None],
+                  open_: Callable[[Path, dict], object],
+                  progress: Callable[[str], object] | None = None):
+    """The one way a compiled library ``<module>-<key>`` is taken from the cache: under the
+    key's lock, ``build()`` (writes the ``.so`` and then its ``.json`` with ``so_bytes``) when
+    the entry is missing; ``open_(so_path, metadata)`` when the library has the size written.
+    An entry that does not open (damaged, truncated) is built once more (``progress`` says
+    so); a fresh build that does not open raises. After a build the module's old entries are
+    pruned; an entry used is touched (what pruning goes by; a read-only cache stays usable).
+    Raises what ``build`` raises and :data:`LOAD_ERRORS`."""
+    so, meta = directory / f"{module}-{key}.so", directory / f"{module}-{key}.json"
+    directory.mkdir(parents=True, exist_ok=True)
+    with key_lock(directory, module, key):  # other processes: one builds
+        built = False
+        for attempt in (0, 1):
+            if attempt or not (so.exists() and meta.exists()):
+                build()
+                built = True
+            try:
+                info = json.loads(meta.read_text())
+                # a truncated library would not fail to load but crash the process (SIGBUS)
+                if so.stat().st_size != info["so_bytes"]:
+                    raise ValueError(f"{so.name} has {so.stat().st_size} bytes, "
+                                     f"{info['so_bytes']} were written (truncated or replaced)")
+                out = open_(so, info)
+                break
+            except LOAD_ERRORS as exc:
+                if built:
+                    raise
+                if progress is not None:
+                    progress(f"handsym: the cached '{module}' library does not load ({exc}); "
+                             "compiling it again")
+    if built:
+        prune(directory, module, keep=key)
+    else:
+        with contextlib.suppress(OSError):
+            os.utime(meta)
+    return out

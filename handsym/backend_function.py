@@ -81,25 +81,11 @@ def compiled(F: ca.Function, backend: str | None = None) -> ca.Function:
 
 
 def _load(F, module: str, key: str, compiler, directory: Path) -> ca.Function:
-    so, meta = directory / f"{module}-{key}.so", directory / f"{module}-{key}.json"
     try:
-        directory.mkdir(parents=True, exist_ok=True)
-        with backend_cache.key_lock(directory, module, key):
-            built = False
-            for attempt in (0, 1):  # a damaged or truncated cached library: compile once more
-                if attempt or not (so.exists() and meta.exists()):
-                    _compile(F, module, key, compiler, directory)
-                    built = True
-                if so.stat().st_size == json.loads(meta.read_text())["so_bytes"]:
-                    break
-                if built:
-                    raise _backend.CompileError(f"{so} has not the size written")
-        if built:
-            backend_cache.prune(directory, module, keep=key)
-        else:
-            os.utime(meta)  # "used": what pruning goes by
-        return ca.external(F.name(), str(so))
-    except (OSError, RuntimeError, ValueError, KeyError) as exc:
+        return backend_cache.load_or_build(
+            directory, module, key, lambda: _compile(F, module, key, compiler, directory),
+            lambda so, info: ca.external(F.name(), str(so)), _backend._stderr)
+    except backend_cache.LOAD_ERRORS as exc:
         # unwritable cache folder, a library the loader refuses, damaged metadata
         raise _backend.CompileError(f"cannot build or load the compiled {F.name()} in "
                                     f"{directory}: {exc}") from exc

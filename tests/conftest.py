@@ -83,22 +83,19 @@ def compiled_fk():
 
 @pytest.fixture
 def copy_compile(compiled_fk, monkeypatch):
-    """``backend._compile`` replaced by a copy of :func:`compiled_fk` under the requested key
-    (held for ``copy_compile.seconds``, 0 unless a test sets it, as a compile takes time), for
-    the tests of the cache's bookkeeping: which key, how often, what is pruned and recompiled.
+    """``backend._compile`` replaced by a copy of :func:`compiled_fk` under the requested key,
+    for the tests of the cache's bookkeeping: which key, how often, what is pruned and recompiled.
     A real compile of ``fk`` costs about 8 s of CPU; one test (the first use) still does it.
     ``copy_compile.calls`` lists the keys "compiled"."""
     import json
     import os
     import shutil
-    import time
 
     from handsym import backend
 
     def fake(module, compiler, key, directory, progress=None):
         assert module == "fk", module
         fake.calls.append(key)
-        time.sleep(fake.seconds)
         directory.mkdir(parents=True, exist_ok=True)
         meta = json.loads(compiled_fk.path.with_suffix(".json").read_text())
         so_tmp, meta_tmp = directory / f".copy-{key}.so", directory / f".copy-{key}.json"
@@ -109,7 +106,7 @@ def copy_compile(compiled_fk, monkeypatch):
         (progress or backend._stderr)(f"handsym: compiled the generated '{module}' functions "
                                       f"(a copy, for the test) (cached in {directory})")
 
-    fake.calls, fake.seconds = [], 0.0
+    fake.calls = []
     monkeypatch.setattr(backend, "_compile", fake)
     return fake
 

@@ -38,6 +38,7 @@ import numpy as np
 from handsym import backend as _backend
 from handsym import functions, lsq
 from handsym.backend_c import c_source
+from handsym.backend_cache import LOAD_ERRORS, load_or_build
 from handsym.model import FINGERS
 
 __all__ = ["NewtonKernel", "kernel", "PARALLEL_MIN"]
@@ -312,30 +313,14 @@ def _load(finger: str, coupled: bool) -> NewtonKernel:
     module = f"ik_{finger}{'_coupled' if coupled else ''}"
     key = _key(finger, coupled, compiler)
     directory = _backend.cache_dir()
-    so, meta = directory / f"{module}-{key}.so", directory / f"{module}-{key}.json"
     try:
-        directory.mkdir(parents=True, exist_ok=True)
-        with _backend.key_lock(directory, module, key):
-            built = False
-            for attempt in (0, 1):  # a damaged or truncated cached library: compile once more
-                if not (so.exists() and meta.exists()) or attempt:
-                    _compile(finger, coupled, compiler, module, key, directory)
-                    built = True
-                info = json.loads(meta.read_text())
-                if so.stat().st_size == info["so_bytes"]:
-                    try:
-                        kern = NewtonKernel(finger, coupled, so, info["m"],
-                                            len(FINGERS[finger].parameters))
-                        break
-                    except (OSError, AttributeError):
-                        if attempt:
-                            raise
-                elif attempt:
-                    raise ValueError(f"{so.name} does not have the size recorded")
-        if built:
-            _backend.prune(directory, module, keep=key)
-        return kern
-    except (OSError, ValueError, KeyError, AttributeError) as exc:
+        return load_or_build(
+            directory, module, key,
+            lambda: _compile(finger, coupled, compiler, module, key, directory),
+            lambda so, info: NewtonKernel(finger, coupled, so, info["m"],
+                                          len(FINGERS[finger].parameters)),
+            _backend._stderr)
+    except LOAD_ERRORS as exc:
         raise _backend.CompileError(f"cannot build or load the compiled {finger} Newton loop "
                                     f"in {directory}: {exc}") from exc
 
