@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from handsym.backend_c import WRAPPER_VERSION, build_functions, c_source, soa_source
-from handsym.backend_cache import LOAD_ERRORS, cache_dir, key_lock, load_or_build, prune
+from handsym.backend_cache import LOAD_ERRORS, cache_dir, load_or_build, prune
 from handsym.cores import cores
 from handsym.errors import HandsymError
 

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from handsym import backend as _backend
+from handsym.backend_cache import key_lock
 
 __all__ = ["entry", "batch_entry", "available"]
 
@@ -238,7 +239,7 @@ def _load_extension():
         directory = _backend.cache_dir()
         directory.mkdir(parents=True, exist_ok=True)
         so, meta = directory / f"{_MODULE}-{key}.so", directory / f"{_MODULE}-{key}.json"
-        with _backend.key_lock(directory, _MODULE, key):
+        with key_lock(directory, _MODULE, key):
             built = False
             if not (so.exists() and meta.exists()
                     and json.loads(meta.read_text())["so_bytes"] == so.stat().st_size):

@@ -139,6 +139,28 @@ def test_directions_and_bad_input():
         simulate(p, duration=-1.0)
 
 
+def _summary(r):
+    return [(x.name, x.held, x.drift_mm, x.drift_deg, len(x.keyframes)) for x in r.runs]
+
+
+def test_the_runs_side_by_side_give_the_sequential_answer():
+    p = tray_plan()
+    one = simulate(p, squeeze=0.0, workers=1)
+    two = simulate(p, squeeze=0.0, workers=2)
+    held = [x.held for x in one.runs]
+    assert held[0] and not all(held)  # the tray: some directions hold, some drop it
+    assert _summary(two) == _summary(one) and two.held == one.held
+    assert two.penetration_mm == one.penetration_mm
+    # the planner's gate: the runs up to the first drop, in order, then nothing
+    first = held.index(False)
+    for w in (1, 2, 3):
+        v = simulate(p, squeeze=0.0, workers=w, verdict_only=True)
+        assert _summary(v) == _summary(one)[:first + 1] and not v.held
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="workers"):
+            simulate(p, workers=bad)
+
+
 @pytest.mark.slow
 def test_the_verdicts_do_not_depend_on_the_timestep():
     p = tray_plan()

@@ -21,7 +21,10 @@ task's own load (the object's weight along -z of the world; for pull and push, a
 direction, :func:`.assess.load_direction`), then gravity along ±x, ±y, ±z of the hand (wrist)
 frame (DexGraspNet's protocol: Wang et al., CVPR 2023). The plan holds if it holds under the
 task's load and, except for pull, push and hook grasps (:func:`.assess.one_way`: they resist one
-load direction by design), in all six directions.
+load direction by design), in all six directions. The runs are independent (each starts from
+the plan's posture) and run side by side on :data:`WORKERS` threads, each stepping its own
+copy of the model (MuJoCo releases Python's lock while it steps); the answer is the one the
+runs give one after another.
 
 MuJoCo is imported here only (a runtime dependency of handsym); when it cannot be imported the
 check raises :class:`PhysicsUnavailable` and the planner says the check could not run.
@@ -29,7 +32,10 @@ check raises :class:`PhysicsUnavailable` and the planner says the check could no
 
 from __future__ import annotations
 
+import copy
 import math
+import os
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,6 +81,21 @@ MAX_DRIFT_DEG = 5.0
 KEYFRAMES = (0.0, 0.25, 0.5, 1.0, 2.0)  #: s: the poses a figure draws
 _M = 1000.0  # mm per m
 _CHUNK = 5  # steps between drift samples (10 ms at the default step)
+#: threads for the seven runs by default: the cores this process may use, at most 2 (the
+#: issue's 2-core target; more threads than cores only share them)
+WORKERS = 2
+
+
+def _workers(workers):
+    if workers is None:
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except AttributeError:  # not on Linux
+            cores = os.cpu_count() or 1
+        return min(WORKERS, cores)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an int >= 1 (threads), got {workers!r}")
+    return workers
 
 
 class PhysicsUnavailable(HandsymError, RuntimeError):
@@ -231,7 +252,8 @@ def squeeze_forces(plan, squeeze: float = SQUEEZE):
 def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
              squeeze: float = SQUEEZE, directions=None, keyframes=KEYFRAMES,
              finger_diameter: float | None = None, early_exit: bool = True,
-             verdict_only: bool = False, settle: float = SETTLE) -> Rollout:
+             verdict_only: bool = False, settle: float = SETTLE,
+             workers: int | None = None) -> Rollout:
     """Roll the plan out in MuJoCo under the task's load and gravity along ±x, ±y, ±z of the
     hand frame (see the module doc). ``directions``: names to run, a subset of ("task", "+x",
     "-x", "+y", "-y", "+z", "-z"); default all. ``squeeze``: the grip's safety factor on the
@@ -240,7 +262,9 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
     ``finger_diameter`` (mm): the exported capsules' (default the export's body).
     ``early_exit``: stop a run once the object is 100 mm away (its verdict cannot change);
     False runs every step (for timing). ``verdict_only``: run only what decides ``held``
-    (pull/push: the task's run) and stop at the first drop (the planner's gate). Raises
+    (pull/push: the task's run) and stop at the first drop (the planner's gate). ``workers``:
+    threads running the directions side by side (default :data:`WORKERS`, the machine's cores
+    up to 2; 1 runs them one after another; the result is the same either way). Raises
     :class:`PhysicsUnavailable` without MuJoCo and ``ValueError`` for a plan without a grasp."""
     from handsym.grasp.assess import _require, contact_set, load_point, one_way
     from handsym.grasp.statics import joint_torques
@@ -253,6 +277,7 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
         raise ValueError(f"squeeze must be a safety factor >= 0, got {squeeze!r}")
     if not (np.isfinite(settle) and settle >= 0):
         raise ValueError(f"settle must be a time >= 0 (s), got {settle!r}")
+    n_workers = _workers(workers)
     mujoco = _mujoco()
     hands = _hands(plan)
     xml = scene_xml(plan, hands, plan.hand_grasps, timestep, finger_diameter)
@@ -284,10 +309,15 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
     steps = int(round(duration / timestep))
     n_settle = int(round(settle / timestep))
     marks = {_CHUNK * int(round(t / timestep / _CHUNK)) for t in keyframes if 0 <= t <= duration}
-    runs = []
-    depth = 0.0
-    for name in names:
-        acc, at_grasp = wanted[name]
+    # verdict_only: the first dropped run (in the order of ``names``) decides; runs after it
+    # stop, those before it finish, so the answer is the sequential one
+    first_drop = [len(names)]
+    lock = threading.Lock()
+
+    def one_run(i, model, data):
+        """Run ``names[i]`` on this thread's own model and data; (Run, depth) or None when a
+        run before it already dropped the object (verdict_only)."""
+        acc, at_grasp = wanted[names[i]]
         mujoco.mj_resetData(model, data)
         data.qpos[:n_hand] = q_hand
         data.qpos[adr:adr + 7] = q0_obj
@@ -298,7 +328,7 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
         model.opt.gravity[:] = 0.0 if at_grasp else acc
         data.xfrc_applied[:] = 0.0
         mujoco.mj_forward(model, data)
-        depth = max([depth] + [-float(c.dist) * _M for c in data.contact[:data.ncon]])
+        depth = max([0.0] + [-float(c.dist) * _M for c in data.contact[:data.ncon]])
         # the support holds the object while the fingers close with the squeeze (the servos
         # are dampers meanwhile), then the joints hold the posture they closed to
         model.actuator_gainprm[:, 0] = 0.0
@@ -314,6 +344,8 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
         worst_mm = worst_deg = 0.0
         frames = []
         for step in range(0, steps + 1, _CHUNK):
+            if verdict_only and first_drop[0] < i:
+                return None
             if at_grasp:  # the grasp point moves with the object
                 R = data.xmat[obj_id].reshape(3, 3)
                 arm = R @ grasp_arm
@@ -335,9 +367,49 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
                                             plan))
                 break
         held = worst_mm <= MAX_DRIFT_MM and worst_deg <= MAX_DRIFT_DEG
-        runs.append(Run(name, np.array(acc), held, worst_mm, worst_deg, tuple(frames)))
         if verdict_only and not held:
-            break
+            with lock:
+                first_drop[0] = min(first_drop[0], i)
+        return Run(names[i], np.array(acc), held, worst_mm, worst_deg, tuple(frames)), depth
+
+    n_threads = max(1, min(len(names), n_workers))
+    todo = iter(range(len(names)))
+    results: dict[int, tuple] = {}
+    failed: list[BaseException] = []
+
+    def worker(model, data):
+        while True:
+            with lock:
+                i = next(todo, None) if not failed else None
+            if i is None or (verdict_only and first_drop[0] < i):
+                return
+            try:
+                r = one_run(i, model, data)
+            except BaseException as e:  # raised in the caller's thread below
+                with lock:
+                    failed.append(e)
+                return
+            if r is not None:
+                with lock:
+                    results[i] = r
+
+    # MuJoCo's mj_step releases the GIL: each thread steps its own copy of the model (the runs
+    # set its gravity and servo gains) and its own data; the runs are independent of each other
+    pairs = [(model, data)] + [(m, mujoco.MjData(m)) for m in
+                               (copy.deepcopy(model) for _ in range(n_threads - 1))]
+    if n_threads == 1:
+        worker(model, data)
+    else:
+        threads = [threading.Thread(target=worker, args=pair, daemon=True) for pair in pairs]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    if failed:
+        raise failed[0]
+    cut = first_drop[0] if verdict_only else len(names)
+    runs = [results[i][0] for i in sorted(results) if i <= cut]
+    depth = max([0.0] + [results[i][1] for i in sorted(results) if i <= cut])
     decisive = [r for r in runs if r.name == "task" or not pull_push]
     note = "squeeze: " + how
     if pull_push:
