@@ -20,6 +20,10 @@ __all__ = ["GRAVITY", "HEAVY_WEIGHT_N", "ObjectFileError", "Part", "GraspSpec", 
 
 GRAVITY = 9.80665  # m/s²
 #: Objects heavier than this are "heavy" for the decision unless the file says otherwise (N).
+#: The thesis makes weight a two-valued input of the decision (heavy = 1 / normal = -1, the
+#: mug's example in Section 5.7) and the weight W = V0·γ (Section 5.4) but gives no threshold
+#: between them: 10 N (about 1 kg) is this project's choice, with no source; an object file's
+#: ``weight_class`` overrides it (the 643 g mug says "heavy").
 HEAVY_WEIGHT_N = 10.0
 
 
@@ -150,7 +154,8 @@ class GraspObject:
 
     @property
     def weight_class(self) -> str:
-        """The decision's weight attribute by default: "heavy" above 10 N, else "normal"."""
+        """The decision's weight attribute: the file's ``weight_class``, else "heavy" above
+        :data:`HEAVY_WEIGHT_N` (10 N, this project's choice), else "normal"."""
         if self.weight_class_override is not None:
             return self.weight_class_override
         return "heavy" if self.weight > HEAVY_WEIGHT_N else "normal"
