@@ -34,12 +34,12 @@ from __future__ import annotations
 
 import copy
 import math
-import os
 import threading
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from handsym.cores import cores
 from handsym.errors import HandsymError
 from handsym.figures import pyplot, save
 from handsym.grasp.mjscene import (  # the scene's parameters, part of this check's API
@@ -81,18 +81,14 @@ MAX_DRIFT_DEG = 5.0
 KEYFRAMES = (0.0, 0.25, 0.5, 1.0, 2.0)  #: s: the poses a figure draws
 _M = 1000.0  # mm per m
 _CHUNK = 5  # steps between drift samples (10 ms at the default step)
-#: threads for the seven runs by default: the cores this process may use, at most 2 (the
-#: issue's 2-core target; more threads than cores only share them)
+#: threads for the seven runs by default, at most: fewer when ``$HANDSYM_NUM_THREADS`` or the
+#: cores this process may use say so (a population's workers run one thread each)
 WORKERS = 2
 
 
 def _workers(workers):
     if workers is None:
-        try:
-            cores = len(os.sched_getaffinity(0))
-        except AttributeError:  # not on Linux
-            cores = os.cpu_count() or 1
-        return min(WORKERS, cores)
+        return min(WORKERS, cores("HANDSYM_NUM_THREADS"))
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be an int >= 1 (threads), got {workers!r}")
     return workers
@@ -263,8 +259,9 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
     ``early_exit``: stop a run once the object is 100 mm away (its verdict cannot change);
     False runs every step (for timing). ``verdict_only``: run only what decides ``held``
     (pull/push: the task's run) and stop at the first drop (the planner's gate). ``workers``:
-    threads running the directions side by side (default :data:`WORKERS`, the machine's cores
-    up to 2; 1 runs them one after another; the result is the same either way). Raises
+    threads running the directions side by side (default :data:`WORKERS`, fewer when
+    ``$HANDSYM_NUM_THREADS`` or the process's cores are fewer; 1 runs them one after another;
+    the result is the same either way). Raises
     :class:`PhysicsUnavailable` without MuJoCo and ``ValueError`` for a plan without a grasp."""
     from handsym.grasp.assess import _require, contact_set, load_point, one_way
     from handsym.grasp.statics import joint_torques
