@@ -420,6 +420,18 @@ def test_left_hand_plans_mirror():
     left = plan(Hand(side="left"), "bottle", "move", verify=False)
     _check_plan_geometry(left, load_object("bottle"), Hand(side="left"))
     assert right.action == left.action
+    # the mirror image of the right hand's grasp in the bottle's plane x = 0 (through its axis
+    # and the site's normal): the same joint angles, the wrist reflected (world x) and the hand
+    # mirrored (wrist x), so the thumb is toward the bottle's top in both
+    S = np.diag([-1.0, 1.0, 1.0])
+    np.testing.assert_allclose(left.q, right.q, atol=1e-9)
+    np.testing.assert_allclose(left.wrist_pose[:3, :3], S @ right.wrist_pose[:3, :3] @ S,
+                               atol=1e-6)
+    np.testing.assert_allclose(left.wrist_pose[:3, 3], S @ right.wrist_pose[:3, 3], atol=1e-6)
+    assert "left hand: the site's fingers_along reversed" in left.explanation
+    from handsym.grasp.physics import simulate
+
+    assert simulate(left, verdict_only=True).held  # it held upside down: 9 mm under +x
 
 
 @pytest.mark.slow

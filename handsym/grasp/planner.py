@@ -292,6 +292,16 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     method = METHODS[spec.heavy_method if use_heavy and spec.heavy_method else spec.method]
     hands = [hand]
     specs = [spec]
+    if n_hands == 1 and hand.side == "left" and method is METHODS["wrap"] \
+            and spec.fingers_along is not None:
+        # the file's site is the right hand's (the thesis's virtual human is right-handed): a
+        # left hand's wrap is its mirror image in the plane of the palm's normal and the thumb's
+        # side, the fingers the other way round the part and the thumb on the same side (toward
+        # the part's top). Two hands mirror each other across the plane between them instead
+        # (the other hand's site antipodal, below); the hook mirrors its own site.
+        specs = [replace(spec, fingers_along=tuple(-np.asarray(spec.fingers_along, float)))]
+        steps.append("left hand: the site's fingers_along reversed (the right hand's mirror "
+                     "image)")
     if n_hands == 2:
         hands.append(other_hand(hand))
         specs.append(_antipodal(spec, part))
