@@ -45,7 +45,9 @@ NOT_HELD = {
     **{(hl, "basketball", "hold"): f"fingertips only: {why}" for hl, why in (
         (190.0, "out under -x (102 mm), the other six within 4.6 mm"),
         (215.0, "out under -x (111 mm), 6.8 mm under +z and 6.2 mm under -z"))},
-    # measured with NoSlip (docs/holding.md, "Why the rest do not close or hold")
+    # measured with NoSlip (docs/holding.md, "Why the rest do not close or hold"); the hook's
+    # pad contacts cannot close on the torus handle (branch mughold): a hold needs a contact on
+    # the mug's body below the handle or under its lower arc, which no pad reaches
     (190.0, "mug", "drink"): "dropped under the task's load: 81 mm, 97 deg (one finger "
                              "through the handle)",
     # the mug moved (heavy: its oblique power grasp, the thumb round the far side; held at
@@ -56,7 +58,7 @@ NOT_HELD = {
     # the handle when those that fit cannot pass): not held yet
     # (the 215 ball held once spread recentred its palm; the 190 ball turned 5.8 deg under +z
     # by MuJoCo's soft-contact creep, held since NoSlip: mjscene.NOSLIP_ITERATIONS)
-    (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 55 deg (one finger "
+    (165.0, "mug", "drink"): "dropped under the task's load: 57 mm, 56 deg (one finger "
                              "through the handle, as at HL 190)",
     # planned since branch hook (refused before: the thumb cannot reach the handle's top, it
     # goes on the rim); the statics cannot balance the weight with the two contacts
