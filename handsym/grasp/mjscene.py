@@ -18,7 +18,7 @@ from handsym.hand import Hand
 from handsym.model import JOINTS
 
 __all__ = ["TIMESTEP", "KP", "KV", "ARMATURE", "DAMPING", "CONE", "IMPRATIO", "CONDIM",
-           "NOSLIP_ITERATIONS",
+           "NOSLIP_ITERATIONS", "HAND_GRAVCOMP",
            "TORSION", "SOLIMP", "SOLREF", "PALM_PAD_SPACING", "PALM_PAD_RADIUS",
            "DECOMPOSITION_THRESHOLD", "DECOMPOSITION_MAX_PIECES", "convex_pieces",
            "palm_pad_spheres", "scene_xml"]
@@ -55,6 +55,16 @@ CONDIM = 4
 #: with NoSlip it stays within 1°. A load outside the cones still slides (the bottle's wrap,
 #: the mugs: their verdicts do not change).
 NOSLIP_ITERATIONS = 3
+#: The hand's own weight is carried (MuJoCo's body/gravcomp, the fraction of each body's weight
+#: cancelled at its centre of mass): the check loads the object, not the hand, as DexGraspNet's
+#: validator does (PKU-EPIC/DexGraspNet, grasp_generation/utils/isaac_validator.py: the hand's
+#: asset with ``disable_gravity = True``, the object under gravity in six directions); a
+#: person's muscles hold their fingers up. Without it the digits, whose servos only damp while
+#: they close on the object (:data:`.physics.SETTLE`), sag onto it under their own weight: the
+#: thumb's four links weigh 71 g, the key it pinches 16 g, and at HL 190 the thumb slid down the
+#: key's bow past its edge while the index lost its contact (the key turned 6.4° under +z of the
+#: hand; measured 2026-12-23, scratch script).
+HAND_GRAVCOMP = 1.0
 #: m: the torsional friction length of the pad's contact patch: (2/3)·μ·a for a uniformly
 #: pressed patch of radius a, μ = 0.5; a ≈ 4 mm is the cap of the distal capsule (radius about
 #: 8.5 mm at HB 90) pressed 1 mm, half its pad's compliance: √(2·8.5·1) ≈ 4 mm (geometry, the
@@ -250,6 +260,8 @@ def scene_xml(plan, hand: Hand, hand_grasps, timestep: float = TIMESTEP,
             assets.append(a)  # the body's meshes (the palm), names prefixed above
         for b in hand_root.find("worldbody"):
             b.attrib["childclass"] = prefix + b.attrib["childclass"]
+            for el in b.iter("body"):  # the hand carries its own weight (HAND_GRAVCOMP)
+                el.attrib["gravcomp"] = repr(HAND_GRAVCOMP)
             world.append(b)
             if palm_pad:
                 for i, (c, r) in enumerate(palm_pad_spheres(hd)):
