@@ -177,14 +177,36 @@ PULP_SAMPLES = 20000
 PULP_FACING_DEG = 60.0
 
 
+def _across(hand, q, T, f, seg) -> np.ndarray:
+    """Where the pinch presses across the part (object frame, mm): the midpoint of the
+    closest points of the thumb's distal axis and the axis of ``f``'s ``seg`` phalanx. Both
+    capsules lie along the part's faces, so each touches along a line; the contacts are where
+    the lines cross (elsewhere on them the two normal forces are not opposed and the squeeze
+    turns the part)."""
+    def axis(finger, segment):
+        fr = np.einsum("ij,...jk->...ik", T, hand.frames(q)[finger])
+        return next((a, b) for s, a, b, *_ in chain_segments(hand, fr, finger) if s == segment)
+
+    (a, b), (c, d) = axis("thumb", "distal"), axis(f, seg)
+    u, v, w = b - a, d - c, a - c
+    # the closest points of two segments (Ericson, Real-Time Collision Detection §5.1.9)
+    A, B, C, D, E = u @ u, u @ v, v @ v, u @ w, v @ w
+    den = A * C - B * B
+    s = float(np.clip((B * E - C * D) / den, 0.0, 1.0)) if den > 1e-12 else 0.0
+    t = float(np.clip((B * s + E) / C, 0.0, 1.0))
+    s = float(np.clip((B * t - D) / A, 0.0, 1.0))
+    return 0.5 * (a + s * u + c + t * v)
+
+
 def _pinch_contacts(obj, hand, q, T, f, seg, side, part, targets=(None, None)):
     """The pinch's two contacts in posture ``q``: the thumb's distal pad and the radial side
     of finger ``f``'s ``seg`` phalanx (aimed at ``targets``, object frame, or None), or a
     GraspError (``reach``) when either does not touch ``part``."""
+    near = _across(hand, q, T, f, seg)
     thumb = segment_contact(obj, hand, q, T, "thumb", "distal", targets[0], side,
-                            tol=CONTACT_TOL)
+                            tol=CONTACT_TOL, near=near)
     side_c = segment_contact(obj, hand, q, T, f, seg, targets[1], side, face="radial",
-                             tol=CONTACT_TOL)
+                             tol=CONTACT_TOL, near=near)
     if thumb is None or side_c is None:
         raise GraspError("the thumb's pad or the finger's side does not touch the "
                          f"{part.name}", "reach")

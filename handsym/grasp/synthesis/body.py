@@ -173,13 +173,20 @@ def pad_target(obj, hand: Hand, finger, p) -> np.ndarray:
     return np.asarray(p) + object_normal(obj, p) * tip_offset(hand, finger)
 
 
+#: mm: :func:`segment_contact`'s ``near``: axis points this much farther from the object than
+#: the nearest still touch it (a capsule along a face, tilted by the pad's compression)
+NEAR_TIE = 0.5
+
+
 def segment_contact(obj, hand: Hand, q, T, finger, segment, target=None, side="right",
-                    face="palmar", tol: float = 0.25):
+                    face="palmar", tol: float = 0.25, near=None):
     """The contact of ``finger``'s ``segment`` capsule with the object in posture ``q``, or
     None if its clearance exceeds ``tol`` mm: the axis point nearest the object, the surface
     point under it (``achieved``), the object's normal there, the pad's compression and the
     angle of the contact from the segment's ``face`` normal ("palmar", or "radial": toward
-    the thumb)."""
+    the thumb). ``near`` (3,) mm, object frame: of the axis points within :data:`NEAR_TIE`
+    of the nearest (a capsule lying along a face touches it along a line), the one nearest
+    ``near`` (where a pinch's other digit presses across the part)."""
     from handsym.grasp.synthesis.geometry import closest_on_object
     from handsym.grasp.synthesis.types import Contact
 
@@ -192,6 +199,9 @@ def segment_contact(obj, hand: Hand, q, T, finger, segment, target=None, side="r
         i = int(np.argmin(sd))
         if sd[i] - r > tol:
             return None
+        if near is not None:
+            tied = np.flatnonzero(sd <= sd[i] + NEAR_TIE)
+            i = int(tied[np.argmin(np.linalg.norm(pts[tied] - near, axis=1))])
         achieved = closest_on_object(obj, pts[i])
         n = contact_normal(obj, achieved, pts[i], float(sd[i]))
         ref = palmar
