@@ -380,7 +380,7 @@ def _parse_decision(r: _Reader, dec: dict, tasks) -> DecisionNetwork:
 _GRASP_FIELDS = {"part", "action", "method", "at", "fingers_along", "fingers", "heavy_action",
                  "heavy_method",
                  "alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset",
-                 "oblique_deg"}
+                 "oblique_deg", "thumb_across_deg"}
 
 
 def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
@@ -424,7 +424,7 @@ def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
             raise r.err(prefix + "fingers", f"finger names ({', '.join(FINGER_NAMES)})", bad)
     opts = {}
     for k in ("alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset",
-              "oblique_deg"):
+              "oblique_deg", "thumb_across_deg"):
         if k in t:
             opts[k] = r.get(t, k, prefix, "number")
     return GraspSpec(g, part, actions["action"], method, at, along, fingers,

@@ -30,6 +30,11 @@ __all__ = ["spread", "METHOD"]
 #: mm: a grasp whose fingertip contacts' centroid lies farther than this from the part's
 #: centroid across the fingers (the wrist's x) is tried once more with the palm moved by it
 RECENTRE_MM = 5.0
+#: the grasp option ``thumb_across_deg`` (deg): when the thumb cannot oppose the fingers, its
+#: pad goes on the part where the surface's normal is within that angle of the hand's radial
+#: direction tilted toward the back of the hand by this much (``radial + 0.5 z``, 27°: the
+#: side of the part next to the palm, where a thumb beside the fingers reaches)
+THUMB_ACROSS_TILT = 0.5
 
 
 def _palm_blocked(obj, hand, T) -> bool:
@@ -149,6 +154,17 @@ def _spread(hand: Hand, obj, spec, part, fingers, side="right", place=None) -> H
             qt, at_tip = thumb_onto(hand, obj, part, q, T, against, 105.0), False
             if qt is None:  # the pad's centre cannot face it: the pulp at the fingertip
                 qt, at_tip = thumb_tip_onto(hand, obj, part, q, T, against), True
+            across = spec.options.get("thumb_across_deg")
+            if qt is None and across is not None:
+                # two hands: the other hand opposes the fingers, the thumb presses across them
+                # (on the part's radial side, toward the palm: what holds a basketball against
+                # a load across the fingers, which the fingertips alone let slide out)
+                radial = T[:3, 0] * (1.0 if hand.side == "left" else -1.0)
+                prefer = radial + THUMB_ACROSS_TILT * T[:3, 2]
+                prefer /= np.linalg.norm(prefer)
+                qt, at_tip = thumb_onto(hand, obj, part, q, T, prefer, across), False
+                if qt is None:
+                    qt, at_tip = thumb_tip_onto(hand, obj, part, q, T, prefer, across), True
             if qt is None:  # left clear; the opposition check (one hand) says what it lacks
                 q = free_posture(hand, obj, q, T, "thumb")
                 thumb = "; the thumb finds no pad contact, it is kept clear"
