@@ -38,19 +38,19 @@ NOT_HELD = {
     # the bottle, the mesh mug and the mug moved: held since the wrap is Napier's oblique power
     # grip with the thumb round the far side (oblique_deg; branch wrap, docs/holding.md)
     # planned since issue 12's planner (branch reach: the curled spread, the hook with the
-    # fingers that fit, the wrap clear of the table); not held in MuJoCo yet
-    # the two hands' fingertips only (no palm): closed, the task's weight held within 1 mm,
-    # but out across the fingers (-x); with MuJoCo's NoSlip (mjscene.NOSLIP_ITERATIONS) the
-    # creep along the hands' line is gone and the 165 hands hold it in all seven runs
-    **{(hl, "basketball", "hold"): f"fingertips only: {why}" for hl, why in (
-        (190.0, "out under -x (102 mm), the other six within 4.6 mm"),
-        (215.0, "out under -x (111 mm), 6.8 mm under +z and 6.2 mm under -z"))},
+    # fingers that fit, the wrap clear of the table)
+    # the basketball: held at HL 190 and 215 since each thumb presses beside its fingers
+    # (thumb_across_deg, the palms 160 mm from the ball's centre: docs/holding.md); before,
+    # the two hands' fingertips only, out across the fingers (-x: 102 and 111 mm)
     # measured with NoSlip (docs/holding.md, "Why the rest do not close or hold")
     (190.0, "mug", "drink"): "dropped under the task's load: 81 mm, 97 deg (one finger "
                              "through the handle)",
     # the mug moved (heavy: its oblique power grasp, the thumb round the far side; held at
     # HL 165 and 190): the 643 g mug turns in the largest hand under -x and -y
-    (215.0, "mug", "move"): "turned under -x and -y: 6 mm 6 deg, 5 mm 7 deg (5 of 7 held)",
+    # (the hand carrying its own weight, mjscene.HAND_GRAVCOMP: -y 5.7 mm 8.3 deg, -x 4.7 mm
+    # 5.0 deg; obliquities of 20-27 deg hold it at 215 from 20 deg but lose HL 165 or 190)
+    (215.0, "mug", "move"): "turned under -y and -x: 5.7 mm 8.3 deg, 4.7 mm 5.0 deg (5 of 7 "
+                            "held)",
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
     # fingertip pulp by IK; the mug's thumb the same way; the hook with fewer fingers through
     # the handle when those that fit cannot pass): not held yet
@@ -62,12 +62,9 @@ NOT_HELD = {
     # goes on the rim); the statics cannot balance the weight with the two contacts
     (215.0, "mug", "drink"): "dropped under the task's load: 94 mm, 115 deg (the index's "
                              "middle phalanx through the handle, the thumb on the rim)",
-    # planned since the key's bow is pinched between the thumb's pulp and the index's radial
-    # side with the wrist placed for it (branch key): two point contacts twist about the line
-    # through them (NOT_CLOSED); held at HL 165 (7 of 7)
-    (190.0, "key", "turn"): "turned about the pinch: 2.4 mm, 6.8 deg under the task's load; "
-                            "52 mm under +z (5 of 7 held)",
-    (215.0, "key", "turn"): "turned about the pinch under +x: 1.8 mm, 5.8 deg (6 of 7 held)",
+    # the key's lateral pinch: held at HL 190 and 215 since the hand carries its own weight
+    # (mjscene.HAND_GRAVCOMP: the thumb's 71 g no longer sag onto the 16 g key while the
+    # fingers close) and the pinch's contacts are where the digits' axes cross
 }
 
 
