@@ -282,3 +282,30 @@ def test_pulls_pushes_and_hooks_resist_one_way():
     hooked = dataclasses.replace(obj, grasps=MappingProxyType(
         {**obj.grasps, "move": dataclasses.replace(obj.grasps["move"], method="hook")}))
     assert one_way(dataclasses.replace(bottle, grasp_object=hooked))
+
+
+def test_the_hand_carries_its_own_weight():
+    """The scene's hand is weightless (mjscene.HAND_GRAVCOMP, as DexGraspNet's validator takes
+    the hand's gravity away): with its servos off (as while the fingers close on the object)
+    and the object far away, no joint moves under gravity along any axis; the same scene
+    without the compensation lets the fingers fall (a control that the test can fail)."""
+    import re
+
+    p = plan(HAND, "ball", "touch", verify=False)
+    obj = dataclasses.replace(p.grasp_object, initial_position=np.array([0.0, 0.0, 1000.0]))
+    far = dataclasses.replace(p, grasp_object=obj)
+    xml = scene_xml(far, [HAND], far.hand_grasps)
+
+    def moved(xml, g):
+        m = mujoco.MjModel.from_xml_string(xml)
+        d = mujoco.MjData(m)
+        d.qpos[:25] = far.hand_grasps[0].q
+        m.actuator_gainprm[:, 0] = 0.0
+        m.actuator_biasprm[:, 1] = 0.0
+        m.opt.gravity[:] = g
+        mujoco.mj_step(m, d, nstep=100)  # 0.2 s, the settle's length
+        return np.degrees(np.abs(d.qpos[:25] - far.hand_grasps[0].q)).max()
+
+    for g in 9.81 * np.vstack([np.eye(3), -np.eye(3)]):
+        assert moved(xml, g) < 0.1, moved(xml, g)
+    assert moved(re.sub(r' gravcomp="[^"]*"', "", xml), [0.0, 0.0, -9.81]) > 2.0

@@ -476,6 +476,31 @@ def test_penetration_and_limits_are_errors_not_results():
         check_grasp(bottle, HAND, HandGrasp("right", hg.world_T_wrist, q, ()))
 
 
+@pytest.mark.slow
+@pytest.mark.plan("key", "turn")
+def test_the_key_is_pinched_across_its_bow(planned):
+    """HL 190: the lateral pinch's two contacts face each other across the bow, on its faces
+    (the bow's face normal, not an edge's), the thumb's within 1 mm of across from the
+    index's. Where each capsule lies along a face the contact is where the two axes cross; the
+    first nearest point of each put the thumb on the bow's edge, 45° off the face and 10.7 mm
+    across it from the index, and the squeeze pushed the key along its face."""
+    from handsym.grasp.assess import contact_set, world_T_object
+
+    _, p = planned("key", "turn")
+    assert p.feasible and p.action == "PI1"
+    cs = contact_set(p)
+    assert sorted(cs.fingers) == ["index", "thumb"]
+    t, i = cs.fingers.index("thumb"), cs.fingers.index("index")
+    key = load_object("key")
+    # the bow's thin axis (world): its faces' normal
+    face = world_T_object(p)[:3, :3] @ key.parts["bow"].shape.rotation[:, 0]
+    for k in (t, i):
+        assert abs(cs.normals[k] @ face) > 0.999, cs.normals[k]
+    assert cs.normals[t] @ cs.normals[i] < -0.999
+    d = cs.points[t] - cs.points[i]
+    assert np.linalg.norm(d - (d @ face) * face) < 1.0, d
+
+
 def test_lateral_postures_fit_a_finger_with_a_cmc():
     """The lateral pinch's trial postures are built from the finger's joints in the model:
     a ring finger (6 joints, CMC ab/ad and flexion) gets 6-angle rows, its CMC neutral."""
