@@ -48,7 +48,8 @@ NOT_HELD = {
     # the mug moved (heavy: its oblique power grasp, the thumb round the far side; held at
     # HL 165 and 190): the 643 g mug turns in the largest hand under -x and -y
     # (the hand carrying its own weight, mjscene.HAND_GRAVCOMP: -y 5.7 mm 8.3 deg, -x 4.7 mm
-    # 5.0 deg; obliquities of 20-27 deg hold it at 215 from 20 deg but lose HL 165 or 190)
+    # 5.0 deg; obliquities of 20-27 deg and the grasp point 5 mm higher hold it at 215 at 20,
+    # 22 deg and +5 mm, but each loses HL 165 or 190: docs/holding.md)
     (215.0, "mug", "move"): "turned under -y and -x: 5.7 mm 8.3 deg, 4.7 mm 5.0 deg (5 of 7 "
                             "held)",
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
