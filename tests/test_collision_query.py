@@ -142,9 +142,10 @@ def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
     steps = np.cumsum(np.random.default_rng(3).uniform(-0.01, 0.01, (80, 25)), axis=0)
     query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
     path = query._mj
+    path._palm_box = None  # the kept bounds alone (not those for every posture of the box)
     made = []
     palm = path._palm
-    path._palm = lambda key: made.append(1) or palm(key)
+    path._palm = lambda key, inside: made.append(1) or palm(key, inside)
     target = collision.object_collider(obj, np.eye(4))
     nearest = []
     for q in q0 + steps:  # ~0.3 deg a step per joint
@@ -156,6 +157,39 @@ def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
         nearest.append(want.shape_a)
     assert 0 < len(made) < len(steps)  # the bounds were made, and kept for some steps
     assert ("palm" in nearest) == palm_nearest
+
+
+@pytest.mark.parametrize("name,seed", [("joystick", 2), ("mug", 1)])
+def test_the_palms_bounds_for_every_posture_of_the_box(name, seed):
+    """The palm's lower bounds per object piece for every ring and small CMC angle in a box
+    (their limits widened; computed once): below the palm's distance to each part at
+    random angles of the box and at its corners, and within 5 mm of the nearest of them for
+    some part (a bound, not -inf)."""
+    obj = load_object(name)
+    hand = _palm_off_the_object(obj, seed, 40.0)
+    query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+    path = query._mj
+    (lo, hi), low = path._palm_box, np.array(path._palm_static) * 1000.0
+    parts = np.array(path._parts)
+    bound = {p: low[parts == p].min() for p in obj.parts}
+    cmc = [k for k, n in enumerate(hand.joint_names) if n.startswith(("ring_cmc", "small_cmc"))]
+    rng = np.random.default_rng(seed)
+    corners = np.array(np.meshgrid(*zip(lo, hi))).reshape(4, -1).T
+    angles = np.vstack([corners, rng.uniform(lo, hi, (24, 4))])
+    target = collision.object_collider(obj, np.eye(4))
+    nearest = dict.fromkeys(obj.parts, np.inf)
+    for a in angles:
+        q = hand.neutral_posture.copy()
+        q[cmc] = a
+        assert path._in_box(tuple(a))
+        for d in collision.hand_collider(hand, q).distances(target, [("palm", p) for p in
+                                                                     obj.parts]):
+            assert d.distance >= bound[d.shape_b], (d.shape_b, d.distance, bound[d.shape_b])
+            nearest[d.shape_b] = min(nearest[d.shape_b], d.distance)
+    assert min(nearest[p] - bound[p] for p in obj.parts) < 5.0
+    q = hand.neutral_posture.copy()
+    q[cmc] = np.asarray(hi) + 0.01
+    assert not path._in_box(tuple(q[cmc]))
 
 
 @pytest.mark.parametrize("name,seed", [("joystick", 2), ("ball", 1)])

@@ -201,7 +201,7 @@ class HandObjectQuery:
         self._mj = None
         if self.engine == "mujoco":
             W_obj = np.eye(4) if pose is None else np.asarray(as_rigid_transform(pose, "pose"))
-            self._mj = _MuJoCoPath(hand, obj, W_obj, self._palm_world)
+            self._mj = _MuJoCoPath(hand, obj, W_obj, self._palm_world, self._target)
 
     def _palm_world(self, q):
         """The palm's hull vertices (k, 3) mm, world, of posture ``q``."""
@@ -414,6 +414,9 @@ _MJ_FEW = 3
 #: m: how far beyond the best so far the palm's distance is measured (its bound for the
 #: postures near: the planner's come in small steps)
 _MJ_AHEAD = 0.02
+#: rad: the palm's bounds for every posture (:meth:`_MuJoCoPath._palm_sweep`) hold with the
+#: ring and small CMC up to this far outside their limits; the grid of each pair of angles
+_MJ_WIDEN, _MJ_SWEEP = math.radians(15.0), 17
 #: m: the first margin of the bounds' collision (then the last distance + 5 mm, >= 2 mm)
 _MJ_MARGIN = 0.02
 
@@ -456,8 +459,9 @@ class _MuJoCoPath:
     graph dropped so that MuJoCo's support function takes every vertex. Metres inside, mm
     out."""
 
-    def __init__(self, hand, obj, W_obj, palm_vertices):
-        """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q."""
+    def __init__(self, hand, obj, W_obj, palm_vertices, target):
+        """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q;
+        ``target``: the object's :class:`Collider` (world, mm), its pieces in this order."""
         import xml.etree.ElementTree as ET
 
         import mujoco
@@ -642,6 +646,8 @@ class _MuJoCoPath:
         self._palm_parts = list(zip(starts, starts[1:] + [npieces]))
         self._palm_far = self._palm_reach(m, d, V, objects)
         self._palm_levers = self._palm_lever_arms(m, d, V)
+        self._palm_box, self._palm_static = self._palm_sweep(hand, m, d, V, target)
+        self._palm_static_min = min(self._palm_static) if self._palm_static else -np.inf
         self._fromto = np.zeros(6)
         self._set_margin(_MJ_MARGIN)
 
@@ -747,6 +753,67 @@ class _MuJoCoPath:
             chains[ks] = [max(a, r) for a, (_, r) in zip(old, arm)]
         return [list(zip(ks, rs)) for ks, rs in chains.items()]
 
+    def _palm_sweep(self, hand, m, d, V, target):
+        """The palm's lower bound (m) against each piece for every posture whose ring and
+        small CMC angles lie in a box (the joint limits widened by ``_MJ_WIDEN``: a solver's
+        steps, postures perturbed about a grasp at the limits): ``(lo, hi), [bound per
+        piece]``, or ``None, []`` when a palm vertex turns about other than two of those
+        hinges. The palm at those angles lies in the hull of its fixed vertices and each
+        moving vertex at a grid of its two angles, grown by the grid's interpolation error
+        (a vertex at lever r from a hinge has |d2p/dt2| <= r: on any direction the bilinear
+        interpolant of a cell's corners, in their hull, is off by at most (r1 h1^2 + r2 h2^2)
+        / 8 for steps h1, h2); coal's distance of that hull to each piece, less it."""
+        mujoco = self._mj
+        levers = self._palm_levers
+        if levers is None or any(len(chain) != 2 for chain in levers):
+            return None, []
+        limits = np.asarray(hand.joint_limits, dtype=float)[_PALM_JOINTS]
+        lo, hi = limits[:, 0] - _MJ_WIDEN, limits[:, 1] + _MJ_WIDEN
+        steps = np.linspace(0.0, 1.0, _MJ_SWEEP)
+        qpos = d.qpos.copy()
+        nm = len(self._sites)
+        pts, grow = [V[self._palm_order[:-nm]]], 0.0
+        for chain in levers:
+            (k1, r1), (k2, r2) = chain
+            h1, h2 = (hi[k1] - lo[k1]) / (_MJ_SWEEP - 1), (hi[k2] - lo[k2]) / (_MJ_SWEEP - 1)
+            grow = max(grow, (r1 * h1 * h1 + r2 * h2 * h2) / 8.0)
+            # the chain's vertices: the sites whose lever arms run through its hinges
+            sites = self._chain_sites(m, chain)
+            a1, a2 = (self._qadr[_PALM_JOINTS[k]] for k in (k1, k2))
+            for t1 in steps:
+                for t2 in steps:
+                    d.qpos[a1] = lo[k1] + t1 * (hi[k1] - lo[k1])
+                    d.qpos[a2] = lo[k2] + t2 * (hi[k2] - lo[k2])
+                    mujoco.mj_kinematics(m, d)
+                    pts.append(d.site_xpos[sites].copy())
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        hull = _Piece(_palm_convex(np.concatenate(pts) * 1000.0), _transform(np.eye(3),
+                                                                                np.zeros(3)),
+                      np.zeros(3), np.inf)
+        if len(target._pieces) != self._npieces:
+            raise RuntimeError("the object's pieces differ between coal and MuJoCo")
+        # coal's distance to 1e-6 mm (its GJK/EPA tolerance): lowered by 1e-3 mm against it
+        low = [(_piece_distance(hull, p) - 1e-3) / 1000.0 - grow - _MJ_SLACK
+               for p in target._pieces]
+        return (tuple(lo.tolist()), tuple(hi.tolist())), low
+
+    def _chain_sites(self, m, chain):
+        """The palm's sites that turn about the hinges of ``chain`` (:meth:`_palm_lever_arms`)."""
+        mujoco = self._mj
+        place = {JOINT_NAMES[j]: i for i, j in enumerate(_PALM_JOINTS.tolist())}
+        want = {k for k, _ in chain}
+        out = []
+        for site in self._sites.tolist():
+            b, ks = m.site_bodyid[site], set()
+            while b > 0:
+                for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
+                    ks.add(place.get(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)))
+                b = m.body_parentid[b]
+            if ks == want:
+                out.append(site)
+        return out
+
     def _palm_near(self, key, best) -> bool:
         """Whether the palm may be nearer than ``best`` (m) at the angles ``key``, from its
         bounds at the last angles they were made for: each less the farthest its vertices
@@ -763,27 +830,39 @@ class _MuJoCoPath:
                 moved = x
         return self._palm_min - moved < best
 
-    def _palm(self, key):
-        """After mj_kinematics, the ring and small CMC at angles ``key``: the palm's lower
-        bound (m) against each piece, a list by piece: the largest gap along its hull's face
-        normals (the palm's moving vertices projected on them, in the buffer, for
-        :meth:`_palm_mesh` too). Against a few pieces none (GJK capped at the best so far
-        stops early on a far one: cheaper than the bounds) and the vertices into the mesh."""
+    def _in_box(self, key) -> bool:
+        """Whether the palm's angles ``key`` lie in the box of its bounds for every posture
+        (:meth:`_palm_sweep`)."""
+        if self._palm_box is None:
+            return False
+        for x, a, b in zip(key, *self._palm_box):
+            if not a <= x <= b:
+                return False
+        return True
+
+    def _palm(self, key, inside):
+        """After mj_kinematics, the ring and small CMC at angles ``key`` (``inside`` the box
+        of :meth:`_palm_sweep`): the palm's lower bound (m) against each piece, a list by
+        piece: the largest gap along its hull's face normals (the palm's moving vertices
+        projected on them, in the buffer, for :meth:`_palm_mesh` too), and inside the box
+        the bound for every posture there if larger. Against a few pieces that bound alone
+        (else none: GJK capped at the best so far stops early on a far one, cheaper than
+        the face normals' bounds)."""
         if self._npieces <= _MJ_FEW:
-            np.dot(self._site_xpos[self._site_span], self._gR, out=self._palm_Y)
-            self._palm_key = key
-            self._palm_mesh()
-            return [-np.inf] * self._npieces
+            return list(self._palm_static) if inside else [-np.inf] * self._npieces
         np.dot(self._site_xpos[self._site_span], self._palm_A, out=self._palm_Xm)
         for i in self._palm_other:
             self._palm_X[i, 3:] = self._palm_fixed
-        g = np.subtract(self._palm_low, self._palm_U.max(0), out=self._palm_gap)
-        return g.max(1).tolist()
+        g = np.subtract(self._palm_low, self._palm_U.max(0), out=self._palm_gap).max(1)
+        return np.maximum(g, self._palm_static).tolist() if inside else g.tolist()
 
     def _palm_mesh(self):
-        """The palm's moving vertices (the buffer of :meth:`_palm`) into its mesh (m, its
-        geom's frame): only before the palm's exact distance is asked."""
+        """The palm's moving vertices (the buffer of :meth:`_palm`; against a few pieces
+        placed here) into its mesh (m, its geom's frame): only before the palm's exact
+        distance is asked."""
         Z, V = self._palm_Z, self._mesh_vert
+        if self._npieces <= _MJ_FEW:
+            np.dot(self._site_xpos[self._site_span], self._gR, out=self._palm_Y)
         np.subtract(self._palm_Y, self._gxR, out=Z)  # in float64: a ufunc casting is slower
         for rows, mesh in self._palm_runs:
             V[mesh] = Z[rows]
@@ -828,8 +907,11 @@ class _MuJoCoPath:
                          if lb - _MJ_SLACK < best]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
                 key = _PALM_ANGLES(q)  # its hull moves with these only
-                if key != self._palm_key and self._palm_near(key, best):
-                    self._palm_lbs, self._palm_key = self._palm(key), key
+                inside = self._in_box(key)
+                if inside and self._palm_static_min >= best:
+                    pass  # farther than best at every posture of the box
+                elif key != self._palm_key and self._palm_near(key, best):
+                    self._palm_lbs, self._palm_key = self._palm(key, inside), key
                     self._palm_min = min(self._palm_lbs)
                 # else farther than best by the old bounds; by part (a torus's many pieces)
                 if key == self._palm_key and self._palm_min < best:
