@@ -33,6 +33,16 @@ class Distance:
     normal: np.ndarray
 
 
+def _distance(shape_a, shape_b, distance, point_a, point_b, normal) -> Distance:
+    """A :class:`Distance` made without the frozen dataclass's ``__init__`` (a guarded
+    ``object.__setattr__`` per field, about half of a prepared query's bookkeeping after its
+    C calls): the same fields, for :class:`HandObjectQuery`'s per-posture answer."""
+    out = object.__new__(Distance)
+    out.__dict__.update(shape_a=shape_a, shape_b=shape_b, distance=distance, point_a=point_a,
+                        point_b=point_b, normal=normal)
+    return out
+
+
 @dataclass(frozen=True)
 class _Piece:
     geometry: object  # a convex coal geometry, or the BVH of a mesh

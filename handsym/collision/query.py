@@ -45,6 +45,7 @@ from handsym.arrays import FINGER_SLICES, as_rigid_transform
 from handsym.collision.core import (
     Collider,
     Distance,
+    _distance,
     _Piece,
     _piece_distance,
     _Shape,
@@ -157,6 +158,7 @@ class HandObjectQuery:
         self._half = np.array([c.halfLength for c in self._caps])
         self._radius = np.array([c.radius for c in self._caps])
         self._names = _body.shape_names()
+        self._shape_names = list(self._names) + ["palm"]  # by the query's shape index
         W = np.asarray(hand.wrist_pose, dtype=float)
         self._W = W
         self._palm_T = _transform(W[:3, :3], W[:3, 3])
@@ -388,12 +390,12 @@ class HandObjectQuery:
         if self._mj is not None:
             d, k, part, pa, pb, n = self._mj.nearest(self._q(q), witness=True)
             if n is not None:
-                return Distance(self._piece_name(k), part, d, pa, pb, n)
+                return _distance(self._shape_names[k], part, d, pa, pb, n)
             # touching (the witness points coincide): the normal of the per-pair path
             R, mid, _ = self._pose(q)
             shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
             got = Collider([shape]).closest(self._target, [(shape.name, part)])
-            return Distance(shape.name, part, d, pa, pb, got.normal)
+            return _distance(shape.name, part, d, pa, pb, got.normal)
         _, k, (R, mid) = self._nearest(q)
         shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
         return Collider([shape]).closest(self._target)
@@ -540,12 +542,12 @@ class _MuJoCoPath:
         # every (shape, piece) pair by its flat index shape * npieces + piece
         self._pairs = [(int(h), int(o)) for h in hand_geoms for o in objects]
         self._npieces = npieces
-        # a contact's (geom, geom), either order -> its pair
-        pair_of = np.full((m.ngeom, m.ngeom), -1)
-        for i, h in enumerate(hand_geoms[:-1]):
-            pair_of[h, covers] = pair_of[covers, h] = i * npieces + np.arange(npieces)
-        # by the code g0 * ngeom + g1 (a list: a contact's pair is one Python index)
-        self._pair_of, self._ngeom = pair_of.ravel().tolist(), int(m.ngeom)
+        # a contact's (geom, geom), either order -> its pair code[g0] + code[g1]: a capsule's
+        # shape index * npieces, a bound geom's piece (only those two collide)
+        code = np.zeros(m.ngeom, dtype=int)
+        code[hand_geoms[:-1]] = np.arange(len(hand_geoms) - 1) * npieces
+        code[covers] = np.arange(npieces)
+        self._code = code.tolist()
         self._covers = covers
         # the margin in use, on the bound geoms and on their body (MuJoCo's midphase prunes
         # the body's tree of geoms by the body's margin, compiled as the largest of its
@@ -623,7 +625,8 @@ class _MuJoCoPath:
         self._palm_U = self._palm_X[:, 3:]
         # the moving vertices in the palm geom's frame less its offset: the product's first
         # columns, or (few pieces: no bounds) a product of their own
-        self._palm_Y = self._palm_X[:, :3] if npieces > _MJ_FEW else np.zeros((s1 - s0, 3))
+        self._few = npieces <= _MJ_FEW
+        self._palm_Y = np.zeros((s1 - s0, 3)) if self._few else self._palm_X[:, :3]
         self._palm_Z = np.zeros((s1 - s0, 3))
         # the mesh rows written from the buffer's rows, as runs of consecutive sites
         runs, va_m = [], va + nv - nm
@@ -648,7 +651,9 @@ class _MuJoCoPath:
         self._palm_levers = self._palm_lever_arms(m, d, V)
         self._palm_box, self._palm_static = self._palm_sweep(hand, m, d, V, target)
         self._palm_static_min = min(self._palm_static) if self._palm_static else -np.inf
-        self._fromto = np.zeros(6)
+        self._fromto = np.zeros(6)  # mj_geomDistance's witness points
+        self._kinematics, self._collision = mujoco.mj_kinematics, mujoco.mj_collision
+        self._distance = mujoco.mj_geomDistance
         self._set_margin(_MJ_MARGIN)
 
     def _palm_sites(self, root, mujoco, V, q0):
@@ -848,7 +853,7 @@ class _MuJoCoPath:
         the bound for every posture there if larger. Against a few pieces that bound alone
         (else none: GJK capped at the best so far stops early on a far one, cheaper than
         the face normals' bounds)."""
-        if self._npieces <= _MJ_FEW:
+        if self._few:
             return list(self._palm_static) if inside else [-np.inf] * self._npieces
         np.dot(self._site_xpos[self._site_span], self._palm_A, out=self._palm_Xm)
         for i in self._palm_other:
@@ -861,7 +866,7 @@ class _MuJoCoPath:
         placed here) into its mesh (m, its geom's frame): only before the palm's exact
         distance is asked."""
         Z, V = self._palm_Z, self._mesh_vert
-        if self._npieces <= _MJ_FEW:
+        if self._few:
             np.dot(self._site_xpos[self._site_span], self._gR, out=self._palm_Y)
         np.subtract(self._palm_Y, self._gxR, out=Z)  # in float64: a ufunc casting is slower
         for rows, mesh in self._palm_runs:
@@ -877,34 +882,33 @@ class _MuJoCoPath:
         at least 2 mm: a planner's postures come in small steps); when no pair within it is
         nearer than it, it is widened to the best distance found (or doubled) and the new
         pairs asked too."""
-        mj, m, d = self._mj, self._m, self._d
+        m, d = self._m, self._d
         if self._q is not None:
             self._q[:] = q
         else:
             self._qpos[self._qadr] = q
-        mj.mj_kinematics(m, d)
-        fromto = self._fromto if witness else None
-        pairs, pair_of, dist = self._pairs, self._pair_of, mj.mj_geomDistance
+        self._kinematics(m, d)
+        ft = self._fromto if witness else None
+        pairs, code, dist = self._pairs, self._code, self._distance
         palm0 = self._palm_ks[0]
-        best, best_k, pts, seen = _MJ_FAR, -1, None, set()
+        best, best_k, seen = _MJ_FAR, -1, set()
         while True:
-            mj.mj_collision(m, d)
+            self._collision(m, d)
             cands = []
             if d.ncon:
                 c = d.contact
-                lbs, n = c.dist.tolist(), self._ngeom
-                codes = [g0 * n + g1 for g0, g1 in c.geom.tolist()]
+                lbs, geoms = c.dist.tolist(), c.geom.tolist()
                 i = lbs.index(min(lbs))  # the smallest bound first, then the others below
-                k = pair_of[codes[i]]  # the best it gives, nearest first
+                g0, g1 = geoms[i]
+                k = code[g0] + code[g1]  # the best it gives, nearest first
                 if k not in seen:
                     seen.add(k)
-                    x = dist(m, d, *pairs[k], best, fromto)
+                    x = dist(m, d, *pairs[k], best, ft)
                     if x < best:
                         best, best_k = x, k
-                        if witness:
-                            pts = fromto.tolist()
-                cands = [(lb, pair_of[code]) for lb, code in zip(lbs, codes)
-                         if lb - _MJ_SLACK < best]
+                below = best + _MJ_SLACK
+                cands = [(lb, code[g0] + code[g1]) for lb, (g0, g1) in zip(lbs, geoms)
+                         if lb < below]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
                 key = _PALM_ANGLES(q)  # its hull moves with these only
                 inside = self._in_box(key)
@@ -922,7 +926,9 @@ class _MuJoCoPath:
                                 cands.append((lbs[a], ks[a]))
                         elif min(lbs[a:b]) < best:
                             cands += [(lbs[j], ks[j]) for j in range(a, b) if lbs[j] < best]
-            for lb, k in sorted(cands):
+            if len(cands) > 1:
+                cands.sort()
+            for lb, k in cands:
                 if lb - _MJ_SLACK >= best:
                     break  # no pair farther by bound can be nearer
                 if k in seen:
@@ -934,17 +940,19 @@ class _MuJoCoPath:
                     # capped beyond the best: at the bounds' angles the distance (or the
                     # cap, below it) is the pair's best bound, for the postures whose
                     # palm moved less than the cap's lead since (_palm_near)
-                    x = dist(m, d, *pairs[k], best + _MJ_AHEAD, fromto)
+                    cap = best + _MJ_AHEAD
+                    x = dist(m, d, *pairs[k], cap, None)
                     lbs = self._palm_lbs
                     if x > lbs[k - palm0]:
                         lbs[k - palm0] = x
                         self._palm_min = min(lbs)
                 else:
-                    x = dist(m, d, *pairs[k], best, fromto)
+                    cap = best
+                    x = dist(m, d, *pairs[k], cap, None)
                 if x < best:
-                    best, best_k = x, k
-                    if witness:
-                        pts = fromto.tolist()
+                    # its witness points: the same call again (the same answer), into ft
+                    # only now (asked of every pair they cost more than the repeats)
+                    best, best_k = (dist(m, d, *pairs[k], cap, ft) if witness else x), k
             if best <= self._margin:  # every pair not asked is bounded beyond it
                 break
             self._set_margin(best if best_k >= 0 else 2.0 * self._margin)
@@ -952,16 +960,17 @@ class _MuJoCoPath:
         if not 0.8 * self._margin <= margin <= 1.25 * self._margin:  # else keep it: any
             self._set_margin(margin)  # margin gives the same answer, this one is near
         shape, piece = divmod(best_k, self._npieces)
-        out = [1000.0 * best, shape, self._parts[piece]]
-        if witness:  # in Python floats: a few numpy calls on 3-vectors cost more
-            ax, ay, az, bx, by, bz = (1000.0 * v for v in pts)
-            gx, gy, gz = bx - ax, by - ay, bz - az
-            size = math.sqrt(gx * gx + gy * gy + gz * gz)
-            if size > 1e-9:  # one array, three views
-                s = size if best >= 0.0 else -size
-                v = np.array((ax, ay, az, bx, by, bz, gx / s, gy / s, gz / s))
-                out += [v[:3], v[3:6], v[6:]]
-            else:
-                v = np.array((ax, ay, az, bx, by, bz))
-                out += [v[:3], v[3:], None]
-        return out
+        if not witness:
+            return 1000.0 * best, shape, self._parts[piece]
+        # in Python floats: a few numpy calls on 3-vectors cost more
+        ax, ay, az, bx, by, bz = ft.tolist()
+        gx, gy, gz = bx - ax, by - ay, bz - az
+        size = math.sqrt(gx * gx + gy * gy + gz * gz)
+        if size > 1e-12:  # one array, three views
+            s = size if best >= 0.0 else -size
+            v = np.array((1000.0 * ax, 1000.0 * ay, 1000.0 * az, 1000.0 * bx, 1000.0 * by,
+                          1000.0 * bz, gx / s, gy / s, gz / s))
+            return 1000.0 * best, shape, self._parts[piece], v[:3], v[3:6], v[6:]
+        v = np.array((1000.0 * ax, 1000.0 * ay, 1000.0 * az, 1000.0 * bx, 1000.0 * by,
+                      1000.0 * bz))
+        return 1000.0 * best, shape, self._parts[piece], v[:3], v[3:], None
