@@ -423,16 +423,32 @@ _MJ_WIDEN, _MJ_SWEEP = math.radians(15.0), 17
 _MJ_MARGIN = 0.02
 
 
-def _enclosing_capsule(pts):
-    """(p0, p1, radius) m of a capsule containing the points (k, 3) m, hence their hull:
-    the segment along their principal axis over their extent, the radius their largest
-    distance from its line."""
+def _enclosing_cover(pts):
+    """A bound geom containing the points (k, 3) m, hence their hull: ``("sphere", centre,
+    radius)`` or ``("capsule", p0, p1, radius)`` (m), the smaller in volume of a ball about
+    their centroid and the capsule along each of their principal axes (the radius their
+    largest distance from its line, the segment as short as keeps every point inside): a
+    tighter bound geom gives tighter lower bounds and fewer pairs asked (a 15 deg piece of
+    the mug's handle, 7 mm along the arc and 12 mm across, is a ball; a piece of its thin rim
+    a capsule along the arc)."""
     c = pts.mean(0)
-    a = np.linalg.eigh(np.cov((pts - c).T))[1][:, -1]
-    t = (pts - c) @ a
-    off = pts - c - t[:, None] * a
-    r = float(np.sqrt((off * off).sum(1)).max())
-    return c + t.min() * a, c + t.max() * a, r
+    r = float(np.sqrt(((pts - c) ** 2).sum(1)).max())
+    best = (4.0 / 3.0 * np.pi * r ** 3, ("sphere", c, r))
+    for a in np.linalg.eigh(np.cov((pts - c).T))[1].T:
+        t = (pts - c) @ a
+        off = pts - c - t[:, None] * a
+        rho = np.sqrt((off * off).sum(1))
+        r = float(rho.max())
+        # a point at t along the axis and rho off it is inside while the segment reaches
+        # within sqrt(r^2 - rho^2) of t
+        reach = np.sqrt(np.maximum(r * r - rho * rho, 0.0))
+        t0, t1 = float((t + reach).min()), float((t - reach).max())
+        if t1 < t0:  # one point of the axis serves: that ball
+            t0 = t1 = float(np.clip(0.0, t1, t0))
+        volume = np.pi * r * r * (t1 - t0) + 4.0 / 3.0 * np.pi * r ** 3
+        if volume < best[0]:
+            best = (volume, ("capsule", c + t0 * a, c + t1 * a, r))
+    return best[1]
 
 
 class _MuJoCoPath:
@@ -511,9 +527,14 @@ class _MuJoCoPath:
                     ET.SubElement(asset, "mesh", name=mesh, vertex=" ".join(
                         map(repr, local.ravel().tolist())))
                     specs.append({"type": "mesh", "mesh": mesh})
-                    p0, p1, r = _enclosing_capsule(local @ R.T + t)
-                    cover.append({"type": "capsule", "size": repr(r + _MJ_SLACK),
-                                  "fromto": " ".join(map(repr, np.r_[p0, p1].tolist()))})
+                    kind, *ends, r = _enclosing_cover(local @ R.T + t)
+                    if kind == "sphere":
+                        cover.append({"type": "sphere", "size": repr(r + _MJ_SLACK),
+                                      "pos": " ".join(map(repr, ends[0].tolist()))})
+                    else:
+                        cover.append({"type": "capsule", "size": repr(r + _MJ_SLACK),
+                                      "fromto": " ".join(map(repr, np.r_[ends[0], ends[1]]
+                                                             .tolist()))})
             else:
                 raise InputError(f"no MuJoCo geometry for a {s.kind!r} part")
             for spec, c in zip(specs, cover):
