@@ -380,7 +380,7 @@ class HandObjectQuery:
         """The signed distance (mm) of the nearest pair at posture ``q`` (25,) rad (no witness
         points)."""
         if self._mj is not None:
-            return self._mj.nearest(self._q(q), witness=False)[0]
+            return self._mj.nearest(self._q(q), False)[0]
         return self._nearest(q, shape=False)[0]
 
     def closest(self, q) -> Distance:
@@ -388,7 +388,7 @@ class HandObjectQuery:
         witness points and normal (MuJoCo's contact; with ``engine="coal"``, of the per-pair
         path on the nearest body shape)."""
         if self._mj is not None:
-            d, k, part, pa, pb, n = self._mj.nearest(self._q(q), witness=True)
+            d, k, part, pa, pb, n = self._mj.nearest(self._q(q), True)
             if n is not None:
                 return _distance(self._shape_names[k], part, d, pa, pb, n)
             # touching (the witness points coincide): the normal of the per-pair path
@@ -791,7 +791,7 @@ class _MuJoCoPath:
         / 8 for steps h1, h2); coal's distance of that hull to each piece, less it."""
         mujoco = self._mj
         levers = self._palm_levers
-        if levers is None or any(len(chain) != 2 for chain in levers):
+        if levers is None or any(len(chain) != 2 for chain in levers) or len(_PALM_JOINTS) != 4:
             return None, []
         limits = np.asarray(hand.joint_limits, dtype=float)[_PALM_JOINTS]
         lo, hi = limits[:, 0] - _MJ_WIDEN, limits[:, 1] + _MJ_WIDEN
@@ -859,12 +859,12 @@ class _MuJoCoPath:
     def _in_box(self, key) -> bool:
         """Whether the palm's angles ``key`` lie in the box of its bounds for every posture
         (:meth:`_palm_sweep`)."""
-        if self._palm_box is None:
+        box = self._palm_box
+        if box is None:
             return False
-        for x, a, b in zip(key, *self._palm_box):
-            if not a <= x <= b:
-                return False
-        return True
+        (l0, l1, l2, l3), (h0, h1, h2, h3) = box  # the four angles of _PALM_JOINTS
+        x0, x1, x2, x3 = key
+        return l0 <= x0 <= h0 and l1 <= x1 <= h1 and l2 <= x2 <= h2 and l3 <= x3 <= h3
 
     def _palm(self, key, inside):
         """After mj_kinematics, the ring and small CMC at angles ``key`` (``inside`` the box
@@ -931,7 +931,8 @@ class _MuJoCoPath:
                 cands = [(lb, code[g0] + code[g1]) for lb, (g0, g1) in zip(lbs, geoms)
                          if lb < below]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
-                key = _PALM_ANGLES(q)  # its hull moves with these only
+                key = _PALM_ANGLES(q.tolist())  # its hull moves with these only (floats:
+                # numpy's scalars are slower in the tests and sums below)
                 inside = self._in_box(key)
                 if inside and self._palm_static_min >= best:
                     pass  # farther than best at every posture of the box
