@@ -443,11 +443,15 @@ def _enclosing_cover(pts):
         # within sqrt(r^2 - rho^2) of t
         reach = np.sqrt(np.maximum(r * r - rho * rho, 0.0))
         t0, t1 = float((t + reach).min()), float((t - reach).max())
-        if t1 < t0:  # one point of the axis serves: that ball
-            t0 = t1 = float(np.clip(0.0, t1, t0))
+        if t1 - t0 < 1e-9:  # one point of the axis serves (MuJoCo takes no shorter capsule)
+            x = float(np.clip(0.0, t1, t0)) if t1 < t0 else (t0 + t1) / 2
+            cover = ("sphere", c + x * a, r)
+            t0 = t1 = x
+        else:
+            cover = ("capsule", c + t0 * a, c + t1 * a, r)
         volume = np.pi * r * r * (t1 - t0) + 4.0 / 3.0 * np.pi * r ** 3
         if volume < best[0]:
-            best = (volume, ("capsule", c + t0 * a, c + t1 * a, r))
+            best = (volume, cover)
     return best[1]
 
 
@@ -488,7 +492,18 @@ class _MuJoCoPath:
         from handsym.export import mjcf, quaternion
 
         self._mj = mujoco
-        root = ET.fromstring(mjcf(hand.model, hand.wrist_pose))
+        # the model's origin at the palm's centre (m, world; the model is the world moved by
+        # minus it, the answers moved back): the palm's mesh, in float32, rounds to ~3e-9 m
+        # wherever the hand is (its frame is made the model's below)
+        q0 = hand.neutral_posture
+        V = palm_vertices(q0) * 1e-3  # (k, 3) m, world
+        self._origin = V.mean(0)
+        self._origin_xyz = tuple(self._origin.tolist())
+        V = V - self._origin
+        shift = np.eye(4)
+        shift[:3, 3] = -1000.0 * self._origin
+        W_obj = shift @ W_obj
+        root = ET.fromstring(mjcf(hand.model, shift @ np.asarray(hand.wrist_pose, dtype=float)))
         capsules = set(_body.shape_names())
         for g in root.find("worldbody").iter("geom"):
             if g.get("name") not in capsules:  # the knuckles' balls, the palm (bound apart)
@@ -545,8 +560,6 @@ class _MuJoCoPath:
                 ET.SubElement(bounds, "geom", name=f"handsym_bound_{k}", contype="1",
                               conaffinity="2", group="4", **c)
                 self._parts.append(name)
-        q0 = hand.neutral_posture
-        V = palm_vertices(q0) * 1e-3  # (k, 3) m, world
         self._palm_sites(root, mujoco, V, q0)
         m = self._m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
         d = self._d = mujoco.MjData(m)
@@ -591,15 +604,31 @@ class _MuJoCoPath:
         va, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
         if nv != len(V):
             raise RuntimeError(f"MuJoCo kept {nv} of the palm's vertices")
-        self._gx, self._gR = d.geom_xpos[palm].copy(), d.geom_xmat[palm].reshape(3, 3).copy()
+        gx, gR = d.geom_xpos[palm], d.geom_xmat[palm].reshape(3, 3)
         nm = len(self._site_names)
         self._sites = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
                                 for n in self._site_names])
         self._site_xpos, self._mesh_vert = d.site_xpos, m.mesh_vert
-        Vg = (V[self._palm_order] - self._gx) @ self._gR  # the palm's frame, MuJoCo's order
+        Vg = (V[self._palm_order] - gx) @ gR  # the palm's frame, MuJoCo's order
         if not np.allclose(m.mesh_vert[va:va + nv - nm], Vg[:nv - nm], atol=1e-7):
             raise RuntimeError("MuJoCo reordered or moved the palm's vertices")
-        self._gxR = self._gx @ self._gR
+        # the palm geom's frame made the model's (its body, the wrist, is welded): its mesh's
+        # vertices are then the sites' positions, written per posture without a product (two
+        # numpy calls fewer, ~6 us after MuJoCo's calls); its bounding ball and box, which
+        # nothing asked here reads, kept valid for any vertex within 0.1 m
+        b = m.geom_bodyid[palm]
+        bR, bx = d.xmat[b].reshape(3, 3), d.xpos[b]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(bR.T).ravel())
+        m.geom_pos[palm], m.geom_quat[palm] = -bR.T @ bx, quat
+        m.geom_sameframe[palm] = 0  # else mj_kinematics places it at its body's frame
+        m.mesh_vert[va:va + nv] = V[self._palm_order]
+        m.geom_rbound[palm] = float(np.linalg.norm(V, axis=1).max()) + 0.1
+        m.geom_aabb[palm] = np.r_[(V.min(0) + V.max(0)) / 2, (V.max(0) - V.min(0)) / 2 + 0.1]
+        mujoco.mj_kinematics(m, d)
+        if (np.abs(d.geom_xpos[palm]).max() > 1e-12
+                or np.abs(d.geom_xmat[palm] - np.eye(3).ravel()).max() > 1e-12):
+            raise RuntimeError("the palm geom's frame is not the model's")
 
         # the palm against each piece: the gap along each face normal u of its hull, the
         # piece's least u.x less the palm's support max u.v (any u bounds), and along the
@@ -630,7 +659,7 @@ class _MuJoCoPath:
         # slice of site_xpos: rows of other sites between them are dropped below) into the
         # palm geom's frame (its mesh) and along each u (the palm's support), into a buffer
         UpT = Up.T
-        self._palm_A = np.hstack([self._gR, UpT])  # (3, 3 + k)
+        self._palm_A = np.hstack([np.eye(3), UpT])  # (3, 3 + k)
         s0, s1 = int(self._sites.min()), int(self._sites.max()) + 1
         self._site_span = slice(s0, s1)
         self._palm_X = np.zeros((s1 - s0, 3 + len(Up)))
@@ -644,12 +673,8 @@ class _MuJoCoPath:
             self._palm_X = np.vstack([self._palm_X, np.r_[np.zeros(3), self._palm_fixed]])
         self._palm_Xm = self._palm_X[:s1 - s0]  # the product's rows (a C-contiguous view)
         self._palm_U = self._palm_X[:, 3:]
-        # the moving vertices in the palm geom's frame less its offset: the product's first
-        # columns, or (few pieces: no bounds) a product of their own
         self._few = npieces <= _MJ_FEW
-        self._palm_Y = np.zeros((s1 - s0, 3)) if self._few else self._palm_X[:, :3]
-        self._palm_Z = np.zeros((s1 - s0, 3))
-        # the mesh rows written from the buffer's rows, as runs of consecutive sites
+        # the mesh rows written from the sites' rows, as runs of consecutive sites
         runs, va_m = [], va + nv - nm
         for j, site in enumerate(self._sites.tolist()):
             if runs and site == runs[-1][1] + s0 and va_m + j == runs[-1][3]:
@@ -657,7 +682,7 @@ class _MuJoCoPath:
                 runs[-1][3] += 1
             else:
                 runs.append([site - s0, site - s0 + 1, va_m + j, va_m + j + 1])
-        self._palm_runs = [(slice(a, b), slice(c, e)) for a, b, c, e in runs]
+        self._palm_runs = [(slice(a + s0, b + s0), slice(c, e)) for a, b, c, e in runs]
         self._palm_low = np.array(low) - _MJ_SLACK  # (pieces, k)
         self._palm_gap = np.empty_like(self._palm_low)
         self._palm_ks = list(range(len(hand_geoms[:-1]) * npieces,
@@ -814,9 +839,8 @@ class _MuJoCoPath:
                     pts.append(d.site_xpos[sites].copy())
         d.qpos[:] = qpos
         mujoco.mj_kinematics(m, d)
-        hull = _Piece(_palm_convex(np.concatenate(pts) * 1000.0), _transform(np.eye(3),
-                                                                                np.zeros(3)),
-                      np.zeros(3), np.inf)
+        hull = _Piece(_palm_convex((np.concatenate(pts) + self._origin) * 1000.0),
+                      _transform(np.eye(3), np.zeros(3)), np.zeros(3), np.inf)
         if len(target._pieces) != self._npieces:
             raise RuntimeError("the object's pieces differ between coal and MuJoCo")
         # coal's distance to 1e-6 mm (its GJK/EPA tolerance): lowered by 1e-3 mm against it
@@ -883,15 +907,11 @@ class _MuJoCoPath:
         return np.maximum(g, self._palm_static).tolist() if inside else g.tolist()
 
     def _palm_mesh(self):
-        """The palm's moving vertices (the buffer of :meth:`_palm`; against a few pieces
-        placed here) into its mesh (m, its geom's frame): only before the palm's exact
-        distance is asked."""
-        Z, V = self._palm_Z, self._mesh_vert
-        if self._few:
-            np.dot(self._site_xpos[self._site_span], self._gR, out=self._palm_Y)
-        np.subtract(self._palm_Y, self._gxR, out=Z)  # in float64: a ufunc casting is slower
+        """The palm's moving vertices (the sites' positions: its geom's frame is the model's)
+        into its mesh: only before the palm's exact distance is asked."""
+        X, V = self._site_xpos, self._mesh_vert
         for rows, mesh in self._palm_runs:
-            V[mesh] = Z[rows]
+            V[mesh] = X[rows]
         self._mesh_key = self._palm_key
 
     def nearest(self, q, witness: bool):
@@ -984,9 +1004,11 @@ class _MuJoCoPath:
         shape, piece = divmod(best_k, self._npieces)
         if not witness:
             return 1000.0 * best, shape, self._parts[piece]
-        # in Python floats: a few numpy calls on 3-vectors cost more
+        # in Python floats: a few numpy calls on 3-vectors cost more; moved back to the world
         ax, ay, az, bx, by, bz = ft.tolist()
+        ox, oy, oz = self._origin_xyz
         gx, gy, gz = bx - ax, by - ay, bz - az
+        ax, ay, az, bx, by, bz = ax + ox, ay + oy, az + oz, bx + ox, by + oy, bz + oz
         size = math.sqrt(gx * gx + gy * gy + gz * gz)
         if size > 1e-12:  # one array, three views
             s = size if best >= 0.0 else -size
