@@ -465,21 +465,26 @@ class _MuJoCoPath:
     (GJK stops once a pair is farther).
 
     The bounds: each piece has a *bound* geom containing it (itself for a sphere or a box,
-    the capsule around a cylinder, the capsule along a torus piece's axis around its
-    vertices), in a body of its own with a free joint that never moves (MuJoCo collides no
-    two bodies welded to the world: without it the wrist's palm and the index and middle
-    metacarpals would be skipped). Per posture ``mj_kinematics`` places the body and
-    ``mj_collision`` of the capsules against the bound geoms (closed forms in C; the object
-    itself is out of it) returns every pair within a margin with its distance, a lower bound
-    of the pair's. The palm against each piece: the largest gap along its hull's face
-    normals and the direction from its centre to the piece's (at the neutral posture; any
-    direction bounds) between the piece's extent and the palm's vertices (none against at
-    most 3 pieces: GJK directly), kept for the next postures less how far its vertices can
-    have moved since (and raised to its exact distance where that was measured). The palm's
-    hull follows the ring and small CMC: the vertices fixed in those two metacarpals are
-    rewritten into its mesh (its geom's frame) before its exact distance is asked, its hull
-    graph dropped so that MuJoCo's support function takes every vertex. Metres inside, mm
-    out."""
+    the capsule around a cylinder, the smaller of a ball and a capsule around a torus
+    piece's vertices: :func:`_enclosing_cover`), in one body per part with a free joint that
+    never moves (MuJoCo collides no two bodies welded to the world: without it the wrist's
+    palm and the index and middle metacarpals would be skipped). Per posture
+    ``mj_kinematics`` places the body and ``mj_collision`` of the capsules against the bound
+    geoms (closed forms in C; the object itself is out of it) returns every pair within a
+    margin with its distance, a lower bound of the pair's. The palm against each piece: a
+    bound for every posture whose ring and small CMC lie in a box about their limits
+    (:meth:`_palm_sweep`, computed once: the palm is skipped when it exceeds the best pair);
+    else the largest gap along its hull's face normals and the direction from its centre to
+    the piece's (at the neutral posture; any direction bounds) between the piece's extent
+    and the palm's vertices (none against at most 3 pieces: GJK directly), kept for the next
+    postures less how far its vertices can have moved since (and raised to its exact
+    distance where that was measured). The palm's hull follows the ring and small CMC: the
+    vertices fixed in those two metacarpals (MuJoCo sites) are copied into its mesh before
+    its exact distance is asked, its hull graph dropped so that MuJoCo's support function
+    takes every vertex, its geom's frame the model's (the model's origin at the palm's
+    centre: the world moved, the answers moved back) so that the copy needs no product.
+    Witness points are asked only of a pair found nearest (the call repeated): asked of
+    every pair they cost more than the repeats. Metres inside, mm    out."""
 
     def __init__(self, hand, obj, W_obj, palm_vertices, target):
         """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q;
@@ -511,8 +516,11 @@ class _MuJoCoPath:
                 g.set("conaffinity", "0")
         asset, world = root.find("asset"), root.find("worldbody")
         body = ET.SubElement(world, "body", name="handsym_object")
-        bounds = ET.SubElement(world, "body", name="handsym_bounds")
-        ET.SubElement(bounds, "freejoint", name="handsym_bounds")
+        # the bound geoms in one body per part, each with a free joint: MuJoCo's broadphase
+        # skips a body whose box is away from a phalanx's instead of testing each of its
+        # geoms (the mug's rim, far from most of the hand: 3.5 us less; one body per piece
+        # or per 3-12 pieces was no faster)
+        nbounds = 0
         self._parts = []
         for name, part in obj.parts.items():
             s = part.shape
@@ -552,6 +560,9 @@ class _MuJoCoPath:
                                                              .tolist()))})
             else:
                 raise InputError(f"no MuJoCo geometry for a {s.kind!r} part")
+            bounds = ET.SubElement(world, "body", name=f"handsym_bounds_{nbounds}")
+            ET.SubElement(bounds, "freejoint", name=f"handsym_bounds_{nbounds}")
+            nbounds += 1
             for spec, c in zip(specs, cover):
                 k = len(self._parts)
                 ET.SubElement(body, "geom", name=f"handsym_{name}_{k}", **spec, **at)
@@ -564,8 +575,8 @@ class _MuJoCoPath:
         m = self._m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
         d = self._d = mujoco.MjData(m)
         m.opt.ccd_tolerance, m.opt.ccd_iterations = _MJ_TOLERANCE, _MJ_ITERATIONS
-        # no midphase: the bounds' body has few geoms, and its tree's pruning costs more than
-        # it saves (the same contacts)
+        # no midphase: the bounds' bodies have few geoms, and their trees' pruning costs more
+        # than it saves (the same contacts)
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
         gid = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i): i for i in range(m.ngeom)}
         npieces = len(self._parts)
@@ -587,7 +598,8 @@ class _MuJoCoPath:
         # the body's tree of geoms by the body's margin, compiled as the largest of its
         # geoms')
         self._margins, self._body_margin = m.geom_margin, m.body_margin
-        self._bounds_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "handsym_bounds")
+        self._bounds_body = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"handsym_bounds_{i}")
+                             for i in range(nbounds)]
         qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]
                          for n in JOINT_NAMES])
         # the hand's joints come first, in order (the bound geoms' free joint after them)
