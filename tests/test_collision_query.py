@@ -10,6 +10,7 @@ import pytest
 from handsym import Hand, collision
 from handsym.errors import InputError
 from handsym.grasp import load_object
+from handsym.grasp.shapes import Sphere
 
 #: mm: how far the two may differ. Both are coal's distances between the same shapes (the
 #: palm's hull from the same vertices); a capsule's frame about its own axis differs (the
@@ -108,6 +109,36 @@ def _compare(hand, obj, Q, engine="auto"):
             assert got.normal @ want.normal > np.cos(np.radians(1.0))
         signs.add(bool(want.distance < 0))
     return signs
+
+
+def test_the_witness_points_lie_on_the_two_shapes():
+    """The hand and the object moved together 1.5 m from the world's origin (MuJoCo's model
+    has its origin at the palm: the answers are moved back): the distance unchanged, and the
+    witness points on the nearest hand shape and on the object part (a 1e-3 mm ball at each
+    is that far inside it), apart and overlapping."""
+    far = np.eye(4)
+    far[:3, 3] = [1500.0, -700.0, 1200.0]
+    probe = 1e-3
+    signs = set()
+    for away in (0.0, 70.0):
+        hand, obj, Q = _scene("mug", "right", 3, away)
+        moved = hand.with_wrist_pose(far @ np.asarray(hand.wrist_pose))
+        query = collision.HandObjectQuery(moved, obj, far, engine="mujoco")
+        near = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+        target = collision.object_collider(obj, far)
+        for q in Q[:10]:
+            got, ref = query.closest(q), near.closest(q)
+            assert (got.shape_a, got.shape_b) == (ref.shape_a, ref.shape_b)
+            assert abs(got.distance - ref.distance) <= TOL
+            body = collision.hand_collider(moved, q)
+            for point, other, shape in ((got.point_a, body, got.shape_a),
+                                        (got.point_b, target, got.shape_b)):
+                ball = collision.primitive_collider(
+                    "probe", Sphere(center=point, rotation=np.eye(3), radius=probe))
+                d = ball.distances(other, [("probe", shape)])[0].distance
+                assert abs(d + probe) <= TOL, (shape, d)
+            signs.add(bool(got.distance < 0))
+    assert signs == {True, False}
 
 
 def test_query_rejects_a_batch():
