@@ -7,7 +7,7 @@ exported body (:func:`handsym.export.mjcf`: the same capsules and palm) and the 
 per posture ``mj_kinematics`` places the body, ``mj_collision`` of the capsules against geoms
 that contain the pieces gives lower bounds of the pairs' distances in C, and
 ``mj_geomDistance`` measures only the pairs whose bound is below the best so far, nearest
-bound first, each capped at that best (:class:`_MuJoCoPath`); 10-20 times faster than coal's
+bound first, each capped at that best (:class:`_MuJoCoPath`); 20-30 times faster than coal's
 path below. It equals the per-pair path to ~6e-5 mm, shape names included
 (``tests/test_collision_query.py``, the palm and the fixed metacarpals nearest too).
 
