@@ -7,7 +7,7 @@ exported body (:func:`handsym.export.mjcf`: the same capsules and palm) and the 
 per posture ``mj_kinematics`` places the body, ``mj_collision`` of the capsules against geoms
 that contain the pieces gives lower bounds of the pairs' distances in C, and
 ``mj_geomDistance`` measures only the pairs whose bound is below the best so far, nearest
-bound first, each capped at that best (:class:`_MuJoCoPath`); 10-20 times faster than coal's
+bound first, each capped at that best (:class:`_MuJoCoPath`); 20-30 times faster than coal's
 path below. It equals the per-pair path to ~6e-5 mm, shape names included
 (``tests/test_collision_query.py``, the palm and the fixed metacarpals nearest too).
 
@@ -45,6 +45,7 @@ from handsym.arrays import FINGER_SLICES, as_rigid_transform
 from handsym.collision.core import (
     Collider,
     Distance,
+    _distance,
     _Piece,
     _piece_distance,
     _Shape,
@@ -157,6 +158,7 @@ class HandObjectQuery:
         self._half = np.array([c.halfLength for c in self._caps])
         self._radius = np.array([c.radius for c in self._caps])
         self._names = _body.shape_names()
+        self._shape_names = list(self._names) + ["palm"]  # by the query's shape index
         W = np.asarray(hand.wrist_pose, dtype=float)
         self._W = W
         self._palm_T = _transform(W[:3, :3], W[:3, 3])
@@ -201,7 +203,7 @@ class HandObjectQuery:
         self._mj = None
         if self.engine == "mujoco":
             W_obj = np.eye(4) if pose is None else np.asarray(as_rigid_transform(pose, "pose"))
-            self._mj = _MuJoCoPath(hand, obj, W_obj, self._palm_world)
+            self._mj = _MuJoCoPath(hand, obj, W_obj, self._palm_world, self._target)
 
     def _palm_world(self, q):
         """The palm's hull vertices (k, 3) mm, world, of posture ``q``."""
@@ -378,7 +380,7 @@ class HandObjectQuery:
         """The signed distance (mm) of the nearest pair at posture ``q`` (25,) rad (no witness
         points)."""
         if self._mj is not None:
-            return self._mj.nearest(self._q(q), witness=False)[0]
+            return self._mj.nearest(self._q(q), False)[0]
         return self._nearest(q, shape=False)[0]
 
     def closest(self, q) -> Distance:
@@ -386,14 +388,14 @@ class HandObjectQuery:
         witness points and normal (MuJoCo's contact; with ``engine="coal"``, of the per-pair
         path on the nearest body shape)."""
         if self._mj is not None:
-            d, k, part, pa, pb, n = self._mj.nearest(self._q(q), witness=True)
+            d, k, part, pa, pb, n = self._mj.nearest(self._q(q), True)
             if n is not None:
-                return Distance(self._piece_name(k), part, d, pa, pb, n)
+                return _distance(self._shape_names[k], part, d, pa, pb, n)
             # touching (the witness points coincide): the normal of the per-pair path
             R, mid, _ = self._pose(q)
             shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
             got = Collider([shape]).closest(self._target, [(shape.name, part)])
-            return Distance(shape.name, part, d, pa, pb, got.normal)
+            return _distance(shape.name, part, d, pa, pb, got.normal)
         _, k, (R, mid) = self._nearest(q)
         shape = _Shape(self._piece_name(k), (self._piece(k, R, mid),))
         return Collider([shape]).closest(self._target)
@@ -414,20 +416,43 @@ _MJ_FEW = 3
 #: m: how far beyond the best so far the palm's distance is measured (its bound for the
 #: postures near: the planner's come in small steps)
 _MJ_AHEAD = 0.02
+#: rad: the palm's bounds for every posture (:meth:`_MuJoCoPath._palm_sweep`) hold with the
+#: ring and small CMC up to this far outside their limits; the grid of each pair of angles
+_MJ_WIDEN, _MJ_SWEEP = math.radians(15.0), 17
 #: m: the first margin of the bounds' collision (then the last distance + 5 mm, >= 2 mm)
 _MJ_MARGIN = 0.02
 
 
-def _enclosing_capsule(pts):
-    """(p0, p1, radius) m of a capsule containing the points (k, 3) m, hence their hull:
-    the segment along their principal axis over their extent, the radius their largest
-    distance from its line."""
+def _enclosing_cover(pts):
+    """A bound geom containing the points (k, 3) m, hence their hull: ``("sphere", centre,
+    radius)`` or ``("capsule", p0, p1, radius)`` (m), the smaller in volume of a ball about
+    their centroid and the capsule along each of their principal axes (the radius their
+    largest distance from its line, the segment as short as keeps every point inside): a
+    tighter bound geom gives tighter lower bounds and fewer pairs asked (a 15 deg piece of
+    the mug's handle, 7 mm along the arc and 12 mm across, is a ball; a piece of its thin rim
+    a capsule along the arc)."""
     c = pts.mean(0)
-    a = np.linalg.eigh(np.cov((pts - c).T))[1][:, -1]
-    t = (pts - c) @ a
-    off = pts - c - t[:, None] * a
-    r = float(np.sqrt((off * off).sum(1)).max())
-    return c + t.min() * a, c + t.max() * a, r
+    r = float(np.sqrt(((pts - c) ** 2).sum(1)).max())
+    best = (4.0 / 3.0 * np.pi * r ** 3, ("sphere", c, r))
+    for a in np.linalg.eigh(np.cov((pts - c).T))[1].T:
+        t = (pts - c) @ a
+        off = pts - c - t[:, None] * a
+        rho = np.sqrt((off * off).sum(1))
+        r = float(rho.max())
+        # a point at t along the axis and rho off it is inside while the segment reaches
+        # within sqrt(r^2 - rho^2) of t
+        reach = np.sqrt(np.maximum(r * r - rho * rho, 0.0))
+        t0, t1 = float((t + reach).min()), float((t - reach).max())
+        if t1 - t0 < 1e-9:  # one point of the axis serves (MuJoCo takes no shorter capsule)
+            x = float(np.clip(0.0, t1, t0)) if t1 < t0 else (t0 + t1) / 2
+            cover = ("sphere", c + x * a, r)
+            t0 = t1 = x
+        else:
+            cover = ("capsule", c + t0 * a, c + t1 * a, r)
+        volume = np.pi * r * r * (t1 - t0) + 4.0 / 3.0 * np.pi * r ** 3
+        if volume < best[0]:
+            best = (volume, cover)
+    return best[1]
 
 
 class _MuJoCoPath:
@@ -440,24 +465,30 @@ class _MuJoCoPath:
     (GJK stops once a pair is farther).
 
     The bounds: each piece has a *bound* geom containing it (itself for a sphere or a box,
-    the capsule around a cylinder, the capsule along a torus piece's axis around its
-    vertices), in a body of its own with a free joint that never moves (MuJoCo collides no
-    two bodies welded to the world: without it the wrist's palm and the index and middle
-    metacarpals would be skipped). Per posture ``mj_kinematics`` places the body and
-    ``mj_collision`` of the capsules against the bound geoms (closed forms in C; the object
-    itself is out of it) returns every pair within a margin with its distance, a lower bound
-    of the pair's. The palm against each piece: the largest gap along its hull's face
-    normals and the direction from its centre to the piece's (at the neutral posture; any
-    direction bounds) between the piece's extent and the palm's vertices (none against at
-    most 3 pieces: GJK directly), kept for the next postures less how far its vertices can
-    have moved since (and raised to its exact distance where that was measured). The palm's
-    hull follows the ring and small CMC: the vertices fixed in those two metacarpals are
-    rewritten into its mesh (its geom's frame) before its exact distance is asked, its hull
-    graph dropped so that MuJoCo's support function takes every vertex. Metres inside, mm
-    out."""
+    the capsule around a cylinder, the smaller of a ball and a capsule around a torus
+    piece's vertices: :func:`_enclosing_cover`), in one body per part with a free joint that
+    never moves (MuJoCo collides no two bodies welded to the world: without it the wrist's
+    palm and the index and middle metacarpals would be skipped). Per posture
+    ``mj_kinematics`` places the body and ``mj_collision`` of the capsules against the bound
+    geoms (closed forms in C; the object itself is out of it) returns every pair within a
+    margin with its distance, a lower bound of the pair's. The palm against each piece: a
+    bound for every posture whose ring and small CMC lie in a box about their limits
+    (:meth:`_palm_sweep`, computed once: the palm is skipped when it exceeds the best pair);
+    else the largest gap along its hull's face normals and the direction from its centre to
+    the piece's (at the neutral posture; any direction bounds) between the piece's extent
+    and the palm's vertices (none against at most 3 pieces: GJK directly), kept for the next
+    postures less how far its vertices can have moved since (and raised to its exact
+    distance where that was measured). The palm's hull follows the ring and small CMC: the
+    vertices fixed in those two metacarpals (MuJoCo sites) are copied into its mesh before
+    its exact distance is asked, its hull graph dropped so that MuJoCo's support function
+    takes every vertex, its geom's frame the model's (the model's origin at the palm's
+    centre: the world moved, the answers moved back) so that the copy needs no product.
+    Witness points are asked only of a pair found nearest (the call repeated): asked of
+    every pair they cost more than the repeats. Metres inside, mm    out."""
 
-    def __init__(self, hand, obj, W_obj, palm_vertices):
-        """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q."""
+    def __init__(self, hand, obj, W_obj, palm_vertices, target):
+        """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q;
+        ``target``: the object's :class:`Collider` (world, mm), its pieces in this order."""
         import xml.etree.ElementTree as ET
 
         import mujoco
@@ -466,7 +497,18 @@ class _MuJoCoPath:
         from handsym.export import mjcf, quaternion
 
         self._mj = mujoco
-        root = ET.fromstring(mjcf(hand.model, hand.wrist_pose))
+        # the model's origin at the palm's centre (m, world; the model is the world moved by
+        # minus it, the answers moved back): the palm's mesh, in float32, rounds to ~3e-9 m
+        # wherever the hand is (its frame is made the model's below)
+        q0 = hand.neutral_posture
+        V = palm_vertices(q0) * 1e-3  # (k, 3) m, world
+        self._origin = V.mean(0)
+        self._origin_xyz = tuple(self._origin.tolist())
+        V = V - self._origin
+        shift = np.eye(4)
+        shift[:3, 3] = -1000.0 * self._origin
+        W_obj = shift @ W_obj
+        root = ET.fromstring(mjcf(hand.model, shift @ np.asarray(hand.wrist_pose, dtype=float)))
         capsules = set(_body.shape_names())
         for g in root.find("worldbody").iter("geom"):
             if g.get("name") not in capsules:  # the knuckles' balls, the palm (bound apart)
@@ -474,8 +516,11 @@ class _MuJoCoPath:
                 g.set("conaffinity", "0")
         asset, world = root.find("asset"), root.find("worldbody")
         body = ET.SubElement(world, "body", name="handsym_object")
-        bounds = ET.SubElement(world, "body", name="handsym_bounds")
-        ET.SubElement(bounds, "freejoint", name="handsym_bounds")
+        # the bound geoms in one body per part, each with a free joint: MuJoCo's broadphase
+        # skips a body whose box is away from a phalanx's instead of testing each of its
+        # geoms (the mug's rim, far from most of the hand: 3.5 us less; one body per piece
+        # or per 3-12 pieces was no faster)
+        nbounds = 0
         self._parts = []
         for name, part in obj.parts.items():
             s = part.shape
@@ -505,11 +550,19 @@ class _MuJoCoPath:
                     ET.SubElement(asset, "mesh", name=mesh, vertex=" ".join(
                         map(repr, local.ravel().tolist())))
                     specs.append({"type": "mesh", "mesh": mesh})
-                    p0, p1, r = _enclosing_capsule(local @ R.T + t)
-                    cover.append({"type": "capsule", "size": repr(r + _MJ_SLACK),
-                                  "fromto": " ".join(map(repr, np.r_[p0, p1].tolist()))})
+                    kind, *ends, r = _enclosing_cover(local @ R.T + t)
+                    if kind == "sphere":
+                        cover.append({"type": "sphere", "size": repr(r + _MJ_SLACK),
+                                      "pos": " ".join(map(repr, ends[0].tolist()))})
+                    else:
+                        cover.append({"type": "capsule", "size": repr(r + _MJ_SLACK),
+                                      "fromto": " ".join(map(repr, np.r_[ends[0], ends[1]]
+                                                             .tolist()))})
             else:
                 raise InputError(f"no MuJoCo geometry for a {s.kind!r} part")
+            bounds = ET.SubElement(world, "body", name=f"handsym_bounds_{nbounds}")
+            ET.SubElement(bounds, "freejoint", name=f"handsym_bounds_{nbounds}")
+            nbounds += 1
             for spec, c in zip(specs, cover):
                 k = len(self._parts)
                 ET.SubElement(body, "geom", name=f"handsym_{name}_{k}", **spec, **at)
@@ -518,14 +571,12 @@ class _MuJoCoPath:
                 ET.SubElement(bounds, "geom", name=f"handsym_bound_{k}", contype="1",
                               conaffinity="2", group="4", **c)
                 self._parts.append(name)
-        q0 = hand.neutral_posture
-        V = palm_vertices(q0) * 1e-3  # (k, 3) m, world
         self._palm_sites(root, mujoco, V, q0)
         m = self._m = mujoco.MjModel.from_xml_string(ET.tostring(root, encoding="unicode"))
         d = self._d = mujoco.MjData(m)
         m.opt.ccd_tolerance, m.opt.ccd_iterations = _MJ_TOLERANCE, _MJ_ITERATIONS
-        # no midphase: the bounds' body has few geoms, and its tree's pruning costs more than
-        # it saves (the same contacts)
+        # no midphase: the bounds' bodies have few geoms, and their trees' pruning costs more
+        # than it saves (the same contacts)
         m.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
         gid = {mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i): i for i in range(m.ngeom)}
         npieces = len(self._parts)
@@ -536,18 +587,19 @@ class _MuJoCoPath:
         # every (shape, piece) pair by its flat index shape * npieces + piece
         self._pairs = [(int(h), int(o)) for h in hand_geoms for o in objects]
         self._npieces = npieces
-        # a contact's (geom, geom), either order -> its pair
-        pair_of = np.full((m.ngeom, m.ngeom), -1)
-        for i, h in enumerate(hand_geoms[:-1]):
-            pair_of[h, covers] = pair_of[covers, h] = i * npieces + np.arange(npieces)
-        # by the code g0 * ngeom + g1 (a list: a contact's pair is one Python index)
-        self._pair_of, self._ngeom = pair_of.ravel().tolist(), int(m.ngeom)
+        # a contact's (geom, geom), either order -> its pair code[g0] + code[g1]: a capsule's
+        # shape index * npieces, a bound geom's piece (only those two collide)
+        code = np.zeros(m.ngeom, dtype=int)
+        code[hand_geoms[:-1]] = np.arange(len(hand_geoms) - 1) * npieces
+        code[covers] = np.arange(npieces)
+        self._code = code.tolist()
         self._covers = covers
         # the margin in use, on the bound geoms and on their body (MuJoCo's midphase prunes
         # the body's tree of geoms by the body's margin, compiled as the largest of its
         # geoms')
         self._margins, self._body_margin = m.geom_margin, m.body_margin
-        self._bounds_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "handsym_bounds")
+        self._bounds_body = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"handsym_bounds_{i}")
+                             for i in range(nbounds)]
         qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]
                          for n in JOINT_NAMES])
         # the hand's joints come first, in order (the bound geoms' free joint after them)
@@ -564,15 +616,31 @@ class _MuJoCoPath:
         va, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
         if nv != len(V):
             raise RuntimeError(f"MuJoCo kept {nv} of the palm's vertices")
-        self._gx, self._gR = d.geom_xpos[palm].copy(), d.geom_xmat[palm].reshape(3, 3).copy()
+        gx, gR = d.geom_xpos[palm], d.geom_xmat[palm].reshape(3, 3)
         nm = len(self._site_names)
         self._sites = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
                                 for n in self._site_names])
         self._site_xpos, self._mesh_vert = d.site_xpos, m.mesh_vert
-        Vg = (V[self._palm_order] - self._gx) @ self._gR  # the palm's frame, MuJoCo's order
+        Vg = (V[self._palm_order] - gx) @ gR  # the palm's frame, MuJoCo's order
         if not np.allclose(m.mesh_vert[va:va + nv - nm], Vg[:nv - nm], atol=1e-7):
             raise RuntimeError("MuJoCo reordered or moved the palm's vertices")
-        self._gxR = self._gx @ self._gR
+        # the palm geom's frame made the model's (its body, the wrist, is welded): its mesh's
+        # vertices are then the sites' positions, written per posture without a product (two
+        # numpy calls fewer, ~6 us after MuJoCo's calls); its bounding ball and box, which
+        # nothing asked here reads, kept valid for any vertex within 0.1 m
+        b = m.geom_bodyid[palm]
+        bR, bx = d.xmat[b].reshape(3, 3), d.xpos[b]
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(bR.T).ravel())
+        m.geom_pos[palm], m.geom_quat[palm] = -bR.T @ bx, quat
+        m.geom_sameframe[palm] = 0  # else mj_kinematics places it at its body's frame
+        m.mesh_vert[va:va + nv] = V[self._palm_order]
+        m.geom_rbound[palm] = float(np.linalg.norm(V, axis=1).max()) + 0.1
+        m.geom_aabb[palm] = np.r_[(V.min(0) + V.max(0)) / 2, (V.max(0) - V.min(0)) / 2 + 0.1]
+        mujoco.mj_kinematics(m, d)
+        if (np.abs(d.geom_xpos[palm]).max() > 1e-12
+                or np.abs(d.geom_xmat[palm] - np.eye(3).ravel()).max() > 1e-12):
+            raise RuntimeError("the palm geom's frame is not the model's")
 
         # the palm against each piece: the gap along each face normal u of its hull, the
         # piece's least u.x less the palm's support max u.v (any u bounds), and along the
@@ -603,7 +671,7 @@ class _MuJoCoPath:
         # slice of site_xpos: rows of other sites between them are dropped below) into the
         # palm geom's frame (its mesh) and along each u (the palm's support), into a buffer
         UpT = Up.T
-        self._palm_A = np.hstack([self._gR, UpT])  # (3, 3 + k)
+        self._palm_A = np.hstack([np.eye(3), UpT])  # (3, 3 + k)
         s0, s1 = int(self._sites.min()), int(self._sites.max()) + 1
         self._site_span = slice(s0, s1)
         self._palm_X = np.zeros((s1 - s0, 3 + len(Up)))
@@ -617,11 +685,8 @@ class _MuJoCoPath:
             self._palm_X = np.vstack([self._palm_X, np.r_[np.zeros(3), self._palm_fixed]])
         self._palm_Xm = self._palm_X[:s1 - s0]  # the product's rows (a C-contiguous view)
         self._palm_U = self._palm_X[:, 3:]
-        # the moving vertices in the palm geom's frame less its offset: the product's first
-        # columns, or (few pieces: no bounds) a product of their own
-        self._palm_Y = self._palm_X[:, :3] if npieces > _MJ_FEW else np.zeros((s1 - s0, 3))
-        self._palm_Z = np.zeros((s1 - s0, 3))
-        # the mesh rows written from the buffer's rows, as runs of consecutive sites
+        self._few = npieces <= _MJ_FEW
+        # the mesh rows written from the sites' rows, as runs of consecutive sites
         runs, va_m = [], va + nv - nm
         for j, site in enumerate(self._sites.tolist()):
             if runs and site == runs[-1][1] + s0 and va_m + j == runs[-1][3]:
@@ -629,7 +694,7 @@ class _MuJoCoPath:
                 runs[-1][3] += 1
             else:
                 runs.append([site - s0, site - s0 + 1, va_m + j, va_m + j + 1])
-        self._palm_runs = [(slice(a, b), slice(c, e)) for a, b, c, e in runs]
+        self._palm_runs = [(slice(a + s0, b + s0), slice(c, e)) for a, b, c, e in runs]
         self._palm_low = np.array(low) - _MJ_SLACK  # (pieces, k)
         self._palm_gap = np.empty_like(self._palm_low)
         self._palm_ks = list(range(len(hand_geoms[:-1]) * npieces,
@@ -642,7 +707,11 @@ class _MuJoCoPath:
         self._palm_parts = list(zip(starts, starts[1:] + [npieces]))
         self._palm_far = self._palm_reach(m, d, V, objects)
         self._palm_levers = self._palm_lever_arms(m, d, V)
-        self._fromto = np.zeros(6)
+        self._palm_box, self._palm_static = self._palm_sweep(hand, m, d, V, target)
+        self._palm_static_min = min(self._palm_static) if self._palm_static else -np.inf
+        self._fromto = np.zeros(6)  # mj_geomDistance's witness points
+        self._kinematics, self._collision = mujoco.mj_kinematics, mujoco.mj_collision
+        self._distance = mujoco.mj_geomDistance
         self._set_margin(_MJ_MARGIN)
 
     def _palm_sites(self, root, mujoco, V, q0):
@@ -747,6 +816,66 @@ class _MuJoCoPath:
             chains[ks] = [max(a, r) for a, (_, r) in zip(old, arm)]
         return [list(zip(ks, rs)) for ks, rs in chains.items()]
 
+    def _palm_sweep(self, hand, m, d, V, target):
+        """The palm's lower bound (m) against each piece for every posture whose ring and
+        small CMC angles lie in a box (the joint limits widened by ``_MJ_WIDEN``: a solver's
+        steps, postures perturbed about a grasp at the limits): ``(lo, hi), [bound per
+        piece]``, or ``None, []`` when a palm vertex turns about other than two of those
+        hinges. The palm at those angles lies in the hull of its fixed vertices and each
+        moving vertex at a grid of its two angles, grown by the grid's interpolation error
+        (a vertex at lever r from a hinge has |d2p/dt2| <= r: on any direction the bilinear
+        interpolant of a cell's corners, in their hull, is off by at most (r1 h1^2 + r2 h2^2)
+        / 8 for steps h1, h2); coal's distance of that hull to each piece, less it."""
+        mujoco = self._mj
+        levers = self._palm_levers
+        if levers is None or any(len(chain) != 2 for chain in levers) or len(_PALM_JOINTS) != 4:
+            return None, []
+        limits = np.asarray(hand.joint_limits, dtype=float)[_PALM_JOINTS]
+        lo, hi = limits[:, 0] - _MJ_WIDEN, limits[:, 1] + _MJ_WIDEN
+        steps = np.linspace(0.0, 1.0, _MJ_SWEEP)
+        qpos = d.qpos.copy()
+        nm = len(self._sites)
+        pts, grow = [V[self._palm_order[:-nm]]], 0.0
+        for chain in levers:
+            (k1, r1), (k2, r2) = chain
+            h1, h2 = (hi[k1] - lo[k1]) / (_MJ_SWEEP - 1), (hi[k2] - lo[k2]) / (_MJ_SWEEP - 1)
+            grow = max(grow, (r1 * h1 * h1 + r2 * h2 * h2) / 8.0)
+            # the chain's vertices: the sites whose lever arms run through its hinges
+            sites = self._chain_sites(m, chain)
+            a1, a2 = (self._qadr[_PALM_JOINTS[k]] for k in (k1, k2))
+            for t1 in steps:
+                for t2 in steps:
+                    d.qpos[a1] = lo[k1] + t1 * (hi[k1] - lo[k1])
+                    d.qpos[a2] = lo[k2] + t2 * (hi[k2] - lo[k2])
+                    mujoco.mj_kinematics(m, d)
+                    pts.append(d.site_xpos[sites].copy())
+        d.qpos[:] = qpos
+        mujoco.mj_kinematics(m, d)
+        hull = _Piece(_palm_convex((np.concatenate(pts) + self._origin) * 1000.0),
+                      _transform(np.eye(3), np.zeros(3)), np.zeros(3), np.inf)
+        if len(target._pieces) != self._npieces:
+            raise RuntimeError("the object's pieces differ between coal and MuJoCo")
+        # coal's distance to 1e-6 mm (its GJK/EPA tolerance): lowered by 1e-3 mm against it
+        low = [(_piece_distance(hull, p) - 1e-3) / 1000.0 - grow - _MJ_SLACK
+               for p in target._pieces]
+        return (tuple(lo.tolist()), tuple(hi.tolist())), low
+
+    def _chain_sites(self, m, chain):
+        """The palm's sites that turn about the hinges of ``chain`` (:meth:`_palm_lever_arms`)."""
+        mujoco = self._mj
+        place = {JOINT_NAMES[j]: i for i, j in enumerate(_PALM_JOINTS.tolist())}
+        want = {k for k, _ in chain}
+        out = []
+        for site in self._sites.tolist():
+            b, ks = m.site_bodyid[site], set()
+            while b > 0:
+                for j in range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b]):
+                    ks.add(place.get(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)))
+                b = m.body_parentid[b]
+            if ks == want:
+                out.append(site)
+        return out
+
     def _palm_near(self, key, best) -> bool:
         """Whether the palm may be nearer than ``best`` (m) at the angles ``key``, from its
         bounds at the last angles they were made for: each less the farthest its vertices
@@ -763,30 +892,38 @@ class _MuJoCoPath:
                 moved = x
         return self._palm_min - moved < best
 
-    def _palm(self, key):
-        """After mj_kinematics, the ring and small CMC at angles ``key``: the palm's lower
-        bound (m) against each piece, a list by piece: the largest gap along its hull's face
-        normals (the palm's moving vertices projected on them, in the buffer, for
-        :meth:`_palm_mesh` too). Against a few pieces none (GJK capped at the best so far
-        stops early on a far one: cheaper than the bounds) and the vertices into the mesh."""
-        if self._npieces <= _MJ_FEW:
-            np.dot(self._site_xpos[self._site_span], self._gR, out=self._palm_Y)
-            self._palm_key = key
-            self._palm_mesh()
-            return [-np.inf] * self._npieces
+    def _in_box(self, key) -> bool:
+        """Whether the palm's angles ``key`` lie in the box of its bounds for every posture
+        (:meth:`_palm_sweep`)."""
+        box = self._palm_box
+        if box is None:
+            return False
+        (l0, l1, l2, l3), (h0, h1, h2, h3) = box  # the four angles of _PALM_JOINTS
+        x0, x1, x2, x3 = key
+        return l0 <= x0 <= h0 and l1 <= x1 <= h1 and l2 <= x2 <= h2 and l3 <= x3 <= h3
+
+    def _palm(self, key, inside):
+        """After mj_kinematics, the ring and small CMC at angles ``key`` (``inside`` the box
+        of :meth:`_palm_sweep`): the palm's lower bound (m) against each piece, a list by
+        piece: the largest gap along its hull's face normals (the palm's moving vertices
+        projected on them, in the buffer, for :meth:`_palm_mesh` too), and inside the box
+        the bound for every posture there if larger. Against a few pieces that bound alone
+        (else none: GJK capped at the best so far stops early on a far one, cheaper than
+        the face normals' bounds)."""
+        if self._few:
+            return list(self._palm_static) if inside else [-np.inf] * self._npieces
         np.dot(self._site_xpos[self._site_span], self._palm_A, out=self._palm_Xm)
         for i in self._palm_other:
             self._palm_X[i, 3:] = self._palm_fixed
-        g = np.subtract(self._palm_low, self._palm_U.max(0), out=self._palm_gap)
-        return g.max(1).tolist()
+        g = np.subtract(self._palm_low, self._palm_U.max(0), out=self._palm_gap).max(1)
+        return np.maximum(g, self._palm_static).tolist() if inside else g.tolist()
 
     def _palm_mesh(self):
-        """The palm's moving vertices (the buffer of :meth:`_palm`) into its mesh (m, its
-        geom's frame): only before the palm's exact distance is asked."""
-        Z, V = self._palm_Z, self._mesh_vert
-        np.subtract(self._palm_Y, self._gxR, out=Z)  # in float64: a ufunc casting is slower
+        """The palm's moving vertices (the sites' positions: its geom's frame is the model's)
+        into its mesh: only before the palm's exact distance is asked."""
+        X, V = self._site_xpos, self._mesh_vert
         for rows, mesh in self._palm_runs:
-            V[mesh] = Z[rows]
+            V[mesh] = X[rows]
         self._mesh_key = self._palm_key
 
     def nearest(self, q, witness: bool):
@@ -798,38 +935,41 @@ class _MuJoCoPath:
         at least 2 mm: a planner's postures come in small steps); when no pair within it is
         nearer than it, it is widened to the best distance found (or doubled) and the new
         pairs asked too."""
-        mj, m, d = self._mj, self._m, self._d
+        m, d = self._m, self._d
         if self._q is not None:
             self._q[:] = q
         else:
             self._qpos[self._qadr] = q
-        mj.mj_kinematics(m, d)
-        fromto = self._fromto if witness else None
-        pairs, pair_of, dist = self._pairs, self._pair_of, mj.mj_geomDistance
+        self._kinematics(m, d)
+        ft = self._fromto if witness else None
+        pairs, code, dist = self._pairs, self._code, self._distance
         palm0 = self._palm_ks[0]
-        best, best_k, pts, seen = _MJ_FAR, -1, None, set()
+        best, best_k, seen = _MJ_FAR, -1, set()
         while True:
-            mj.mj_collision(m, d)
+            self._collision(m, d)
             cands = []
             if d.ncon:
                 c = d.contact
-                lbs, n = c.dist.tolist(), self._ngeom
-                codes = [g0 * n + g1 for g0, g1 in c.geom.tolist()]
+                lbs, geoms = c.dist.tolist(), c.geom.tolist()
                 i = lbs.index(min(lbs))  # the smallest bound first, then the others below
-                k = pair_of[codes[i]]  # the best it gives, nearest first
+                g0, g1 = geoms[i]
+                k = code[g0] + code[g1]  # the best it gives, nearest first
                 if k not in seen:
                     seen.add(k)
-                    x = dist(m, d, *pairs[k], best, fromto)
+                    x = dist(m, d, *pairs[k], best, ft)
                     if x < best:
                         best, best_k = x, k
-                        if witness:
-                            pts = fromto.tolist()
-                cands = [(lb, pair_of[code]) for lb, code in zip(lbs, codes)
-                         if lb - _MJ_SLACK < best]
+                below = best + _MJ_SLACK
+                cands = [(lb, code[g0] + code[g1]) for lb, (g0, g1) in zip(lbs, geoms)
+                         if lb < below]
             if self._palm_far < best:  # the palm may be nearer: its bounds per piece
-                key = _PALM_ANGLES(q)  # its hull moves with these only
-                if key != self._palm_key and self._palm_near(key, best):
-                    self._palm_lbs, self._palm_key = self._palm(key), key
+                key = _PALM_ANGLES(q.tolist())  # its hull moves with these only (floats:
+                # numpy's scalars are slower in the tests and sums below)
+                inside = self._in_box(key)
+                if inside and self._palm_static_min >= best:
+                    pass  # farther than best at every posture of the box
+                elif key != self._palm_key and self._palm_near(key, best):
+                    self._palm_lbs, self._palm_key = self._palm(key, inside), key
                     self._palm_min = min(self._palm_lbs)
                 # else farther than best by the old bounds; by part (a torus's many pieces)
                 if key == self._palm_key and self._palm_min < best:
@@ -840,7 +980,9 @@ class _MuJoCoPath:
                                 cands.append((lbs[a], ks[a]))
                         elif min(lbs[a:b]) < best:
                             cands += [(lbs[j], ks[j]) for j in range(a, b) if lbs[j] < best]
-            for lb, k in sorted(cands):
+            if len(cands) > 1:
+                cands.sort()
+            for lb, k in cands:
                 if lb - _MJ_SLACK >= best:
                     break  # no pair farther by bound can be nearer
                 if k in seen:
@@ -852,17 +994,19 @@ class _MuJoCoPath:
                     # capped beyond the best: at the bounds' angles the distance (or the
                     # cap, below it) is the pair's best bound, for the postures whose
                     # palm moved less than the cap's lead since (_palm_near)
-                    x = dist(m, d, *pairs[k], best + _MJ_AHEAD, fromto)
+                    cap = best + _MJ_AHEAD
+                    x = dist(m, d, *pairs[k], cap, None)
                     lbs = self._palm_lbs
                     if x > lbs[k - palm0]:
                         lbs[k - palm0] = x
                         self._palm_min = min(lbs)
                 else:
-                    x = dist(m, d, *pairs[k], best, fromto)
+                    cap = best
+                    x = dist(m, d, *pairs[k], cap, None)
                 if x < best:
-                    best, best_k = x, k
-                    if witness:
-                        pts = fromto.tolist()
+                    # its witness points: the same call again (the same answer), into ft
+                    # only now (asked of every pair they cost more than the repeats)
+                    best, best_k = (dist(m, d, *pairs[k], cap, ft) if witness else x), k
             if best <= self._margin:  # every pair not asked is bounded beyond it
                 break
             self._set_margin(best if best_k >= 0 else 2.0 * self._margin)
@@ -870,16 +1014,19 @@ class _MuJoCoPath:
         if not 0.8 * self._margin <= margin <= 1.25 * self._margin:  # else keep it: any
             self._set_margin(margin)  # margin gives the same answer, this one is near
         shape, piece = divmod(best_k, self._npieces)
-        out = [1000.0 * best, shape, self._parts[piece]]
-        if witness:  # in Python floats: a few numpy calls on 3-vectors cost more
-            ax, ay, az, bx, by, bz = (1000.0 * v for v in pts)
-            gx, gy, gz = bx - ax, by - ay, bz - az
-            size = math.sqrt(gx * gx + gy * gy + gz * gz)
-            if size > 1e-9:  # one array, three views
-                s = size if best >= 0.0 else -size
-                v = np.array((ax, ay, az, bx, by, bz, gx / s, gy / s, gz / s))
-                out += [v[:3], v[3:6], v[6:]]
-            else:
-                v = np.array((ax, ay, az, bx, by, bz))
-                out += [v[:3], v[3:], None]
-        return out
+        if not witness:
+            return 1000.0 * best, shape, self._parts[piece]
+        # in Python floats: a few numpy calls on 3-vectors cost more; moved back to the world
+        ax, ay, az, bx, by, bz = ft.tolist()
+        ox, oy, oz = self._origin_xyz
+        gx, gy, gz = bx - ax, by - ay, bz - az
+        ax, ay, az, bx, by, bz = ax + ox, ay + oy, az + oz, bx + ox, by + oy, bz + oz
+        size = math.sqrt(gx * gx + gy * gy + gz * gz)
+        if size > 1e-12:  # one array, three views
+            s = size if best >= 0.0 else -size
+            v = np.array((1000.0 * ax, 1000.0 * ay, 1000.0 * az, 1000.0 * bx, 1000.0 * by,
+                          1000.0 * bz, gx / s, gy / s, gz / s))
+            return 1000.0 * best, shape, self._parts[piece], v[:3], v[3:6], v[6:]
+        v = np.array((1000.0 * ax, 1000.0 * ay, 1000.0 * az, 1000.0 * bx, 1000.0 * by,
+                      1000.0 * bz))
+        return 1000.0 * best, shape, self._parts[piece], v[:3], v[3:], None
