@@ -269,10 +269,12 @@ middle phalanx. With a body the bow lies in no finger's plane: it is clamped bet
 thumb's pulp and the radial side of the curled index's middle phalanx, the wrist placed for it
 (a key in its lock needs no support). The planner samples the thumb's postures, takes the bow's
 faces parallel to both capsules and keeps the pairs whose surfaces are the bow's thickness
-apart, both contacts within 60° of their normals (the checks allow 75°). The decision (PI1,
-thumb and index, on the bow) is the thesis's. Two point contacts cannot resist a twist about
-the line through them: MuJoCo turns the bow out of this pinch at HL 190 (it holds at HL 165;
-docs/holding.md).
+apart, both contacts within 60° of their normals (the checks allow 75°), each where the two
+digits' axes cross. The decision (PI1, thumb and index, on the bow) is the thesis's. Two point
+contacts cannot resist a twist about the line through them (no force closure), but the soft
+pads' patches carry a torsional friction in MuJoCo, and with the hand carrying its own weight
+(the thumb's 71 g no longer sagging onto the 16 g key while the fingers close) the bow stays
+within a millimetre in all seven runs at HL 165, 190 and 215 (docs/holding.md).
 """)
 
 code("""
@@ -286,7 +288,7 @@ assert [(c.finger, c.face) for c in p.contacts] == [("thumb", "palmar"), ("index
 assert all(c.face_deg <= 60.5 for c in p.contacts)
 physics = next(s for s in p.explanation.splitlines() if s.startswith("physics:"))
 print(physics)
-assert "NOT held" in physics
+assert "physics: held in MuJoCo (7 of 7 runs held" in physics
 """)
 
 md("""
@@ -330,9 +332,10 @@ D = 240 mm > HL = 190 mm, so the planner uses both hands (the left hand is the m
 the right), each to put its five fingertips on the ball (PH4).
 
 With the body the grasp is made: each hand's fingers curled onto the ball until their pads
-touch, the palm 150 mm from its centre, the thumbs kept clear; a two-handed grasp is checked for
+touch, the palm 160 mm from its centre, each thumb's pad on the ball beside its fingers where it
+reaches (`thumb_across_deg`; at HL 190 both stay clear); a two-handed grasp is checked for
 opposition between the two hands rather than for each hand's thumb. The decision (two hands,
-PH4) is the thesis's.
+PH4) is the thesis's. It holds in MuJoCo in all seven runs at HL 165, 190 and 215.
 """)
 
 code("""
@@ -341,6 +344,7 @@ p = plan(hand, bb, "hold", strict=False)
 print(p.explanation)
 assert p.hands == 2 and p.action == "PH4" and len(p.fingers) == 5
 assert p.feasible and all(c.ok for c in p.checks)
+assert "physics: held in MuJoCo (7 of 7 runs held" in p.explanation
 big = Hand(hl=250.0)
 print("with HL = 250 mm:", hands_needed(bb.parts["ball"].shape.size, big.hl), "hand")
 assert hands_needed(bb.parts["ball"].shape.size, big.hl) == 1
