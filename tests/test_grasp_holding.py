@@ -45,7 +45,7 @@ NOT_HELD = {
     # measured with NoSlip (docs/holding.md, "Why the rest do not close or hold"); the hook's
     # pad contacts cannot close on the torus handle (branch mughold): a hold needs a contact on
     # the mug's body below the handle or under its lower arc, which no pad reaches
-    (190.0, "mug", "drink"): "dropped under the task's load: 81 mm, 97 deg (one finger "
+    (190.0, "mug", "drink"): "dropped under the task's load: 82 mm, 100 deg (one finger "
                              "through the handle)",
     # the mug moved (heavy: its oblique power grasp, the thumb round the far side; held at
     # HL 165 and 190): the 643 g mug turns in the largest hand under -x and -y
@@ -63,7 +63,7 @@ NOT_HELD = {
                              "through the handle, as at HL 190)",
     # planned since branch hook (refused before: the thumb cannot reach the handle's top, it
     # goes on the rim); the statics cannot balance the weight with the two contacts
-    (215.0, "mug", "drink"): "dropped under the task's load: 94 mm, 115 deg (the index's "
+    (215.0, "mug", "drink"): "dropped under the task's load: 96 mm, 119 deg (the index's "
                              "middle phalanx through the handle, the thumb on the rim)",
     # the key's lateral pinch: held at HL 190 and 215 since the hand carries its own weight
     # (mjscene.HAND_GRAVCOMP: the thumb's 71 g no longer sag onto the 16 g key while the
