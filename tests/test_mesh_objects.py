@@ -107,6 +107,9 @@ def test_a_good_mesh_file_loads_in_either_unit(tmp_path):
     ("missing", "does not exist"),
     ("format", "ending in .stl, .obj, .ply"),
     ("unit", '"mm" or "m"'),
+    ("folder", "is a folder"),
+    ("flat", "volume 0 mm³ (it is flat)"),
+    ("doubled", "1 edge shared by more than two faces"),
 ])
 def test_each_bad_mesh_says_what_to_fix(tmp_path, case, says):
     box = trimesh.creation.box(extents=(40.0, 30.0, 20.0))
@@ -123,7 +126,16 @@ def test_each_bad_mesh_says_what_to_fix(tmp_path, case, says):
         name = "thing.3mf"
     elif case == "unit":
         unit = "inch"
+    elif case == "flat":  # closed, every edge in two faces, but its four corners coplanar
+        box = trimesh.Trimesh([[0, 0, 0], [50, 0, 0], [0, 50, 0], [20, 20, 0]],
+                              [[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]], process=False)
+    elif case == "doubled":  # a square's two faces each way: no open edge, not a manifold
+        box = trimesh.Trimesh([[0, 0, 0], [50, 0, 0], [50, 50, 0], [0, 50, 0]],
+                              [[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]], process=False)
     text = mesh_file(tmp_path, box, name if case != "format" else "thing.stl", unit)
+    if case == "folder":
+        (tmp_path / "thing.stl").unlink()
+        (tmp_path / "thing.stl").mkdir()
     if case == "format":
         text = text.replace("thing.stl", name)
     if case == "missing":

@@ -51,6 +51,8 @@ def load_mesh(path: Path, unit: str, scale: float = 1.0, field: str = "file"):
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise MeshError(field, f"a mesh file ending in {', '.join(MESH_SUFFIXES)}, got "
                                f"'{path.name}'")
+    if path.is_dir():
+        raise MeshError(field, f"a mesh file: {path} is a folder")
     if not path.is_file():
         raise MeshError(field, f"an existing mesh file: {path} does not exist (the path is "
                                "relative to the object file)")
@@ -61,16 +63,29 @@ def load_mesh(path: Path, unit: str, scale: float = 1.0, field: str = "file"):
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise MeshError(field, f"a mesh with faces: {path} has none")
     if not mesh.is_watertight:
-        open_edges = int(np.sum(np.bincount(mesh.edges_unique_inverse) == 1))
+        uses = np.bincount(mesh.edges_unique_inverse)
+        open_edges, shared = int(np.sum(uses == 1)), int(np.sum(uses > 2))
+        if open_edges == 0 and shared > 0:
+            # closed but not a manifold: trimesh's watertight test also needs every edge
+            # in exactly two faces (e.g. two surfaces glued along an edge, doubled faces)
+            raise MeshError(field, f"a watertight mesh (a closed manifold surface): {path} "
+                                   f"has {shared} edge{'s' if shared != 1 else ''} shared by "
+                                   "more than two faces; split it into separate closed "
+                                   "surfaces or remove doubled faces (e.g. MeshLab) and "
+                                   "export it again")
         raise MeshError(field, f"a watertight mesh (a closed surface): {path} has "
                                f"{open_edges} open edges; close its holes (e.g. trimesh's "
                                "repair.fill_holes, or MeshLab) and export it again")
     mesh.apply_scale(UNITS[unit] * scale)
-    if not mesh.volume > 0 or not math.isfinite(mesh.volume):
+    # a flat mesh's volume is 0 and trimesh divides by it for the centre of mass (numpy's
+    # "invalid value" RuntimeWarning): the error below says it, not a warning
+    with np.errstate(invalid="ignore", divide="ignore"):
+        volume = float(mesh.volume)
+    if not volume > 0 or not math.isfinite(volume):
         hint = ("its faces point inwards: fix their winding (trimesh.repair.fix_normals)"
-                if mesh.volume < 0 else "it is flat")
+                if volume < 0 else "it is flat")
         raise MeshError(field, f"a mesh that encloses a volume: {path} has volume "
-                               f"{mesh.volume:.3g} mm³ ({hint})")
+                               f"{volume:.3g} mm³ ({hint})")
     size = float(mesh.extents.max())
     lo, hi = PLAUSIBLE_SIZE_MM
     if not lo <= size <= hi:
