@@ -277,3 +277,26 @@ def test_the_palm_pressed_into_a_mesh_reports_its_depth():
         collision.primitive_collider("slab", solid), [("palm", "slab")])[0]
     assert d.distance == pytest.approx(-3.0, abs=0.05)
     np.testing.assert_allclose(d.normal, [0.0, 0.0, -1.0], atol=1e-6)  # move the slab down
+
+
+def test_a_ring_mesh_has_no_normal_through_its_hole_and_its_sites_skip_it(tmp_path):
+    """A torus mesh's X(u, v) (where rays from its centre of mass leave it) has no normal
+    where the rays pass through its hole: ``regular_normals`` says where, ``normal`` raises
+    SingularParametrization there, and the planner's sites and the thumb's targets skip those
+    points (the planner raised it as bad input, exit 2, for a user's ring)."""
+    from handsym.grasp.shapes import SingularParametrization
+    from handsym.grasp.sites import candidate_specs
+
+    ring = trimesh.creation.torus(major_radius=40.0, minor_radius=12.0)
+    obj = parse_object(mesh_file(tmp_path, ring, extra="center = [0.0, 0.0, 55.0]"),
+                       str(tmp_path / "t.toml"))
+    part = obj.parts["body"]
+    n, regular = part.shape.regular_normals(np.array([0.0, 0.0]), np.array([0.01, math.pi / 2]))
+    assert regular.tolist() == [False, True]  # along the axis, through the hole; the side
+    assert np.isnan(n[0]).all() and np.linalg.norm(n[1]) == pytest.approx(1.0)
+    assert n[1] @ [1.0, 0.0, 0.0] > 0.99  # the outer equator faces out (u = 0: +x)
+    with pytest.raises(SingularParametrization):
+        part.shape.normal(0.0, 0.01)
+    sites = candidate_specs(obj.grasps["move"], part, (np.zeros(3), np.array([0.0, 0, 1])))
+    assert sites and all(np.isfinite(s.fingers_along).all() for s in sites)
+    assert all(part.shape.regular_normals(*s.at)[1] for s in sites)

@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["frame_from_axis", "Primitive", "Sphere", "Cylinder", "Box", "Torus", "SHAPES",
-           "SHAPE_FIELDS"]
+__all__ = ["frame_from_axis", "SingularParametrization", "Primitive", "Sphere", "Cylinder",
+           "Box", "Torus", "SHAPES", "SHAPE_FIELDS"]
 
 
 def frame_from_axis(axis, x_hint=None) -> np.ndarray:
@@ -35,6 +35,10 @@ def frame_from_axis(axis, x_hint=None) -> np.ndarray:
         x = np.array([0.0, 1.0, 0.0]) - z * z[1]
     x /= np.linalg.norm(x)
     return np.column_stack([x, np.cross(z, x), z])
+
+
+class SingularParametrization(ValueError):
+    """X(u, v) has no normal at the point asked (eq. 5.1 fails: X_u × X_v = 0)."""
 
 
 @dataclass(frozen=True)
@@ -82,13 +86,22 @@ class Primitive:
 
         Raises ``ValueError`` at a singular point of the parametrization (eq. 5.1 fails).
         """
+        n, regular = self.regular_normals(u, v)
+        if not np.all(regular):
+            raise SingularParametrization(f"the parametrization of this {self.kind} is "
+                                          "singular there (|X_u × X_v| = 0, eq. 5.1)")
+        return n
+
+    def regular_normals(self, u, v) -> tuple[np.ndarray, np.ndarray]:
+        """The unit outward normals (..., 3) as :meth:`normal`, and where X(u, v) is regular
+        (..., bool); the normal is NaN where it is not (a search over the domain drops those
+        points: a mesh's X(u, v) where rays from its centre of mass miss it, a ring's hole)."""
         xu, xv = self.tangents(u, v)
         n = np.cross(xu, xv)
         norm = np.linalg.norm(n, axis=-1, keepdims=True)
-        if np.any(norm < 1e-9):
-            raise ValueError(f"the parametrization of this {self.kind} is singular there "
-                             "(|X_u × X_v| = 0, eq. 5.1)")
-        return self.epsilon * n / norm
+        regular = norm[..., 0] >= 1e-9
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(regular[..., None], self.epsilon * n / norm, np.nan), regular
 
     def signed_distance(self, p, bound: float = np.inf) -> np.ndarray:
         """Signed distance (mm) of points (..., 3) from the surface: negative inside.

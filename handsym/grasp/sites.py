@@ -61,7 +61,9 @@ def candidate_specs(spec, part, support=None, n_u: int = 6, n_v: int = 3):
     out = []
     for u in us:
         for v in vs:
-            n = shape.normal(u, v)
+            n, regular = shape.regular_normals(u, v)
+            if not regular:  # no normal there (eq. 5.1; a mesh's rays missing it): no site
+                continue
             if support is not None and n @ support[1] < -0.5:
                 continue  # the palm would face the table from beneath it
             up = 0.0 if support is None else float(np.clip(

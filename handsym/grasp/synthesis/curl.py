@@ -158,9 +158,12 @@ def thumb_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 60.0
     fingers and the palm. Returns the new q, or None."""
     (u0, u1), (v0, v1) = part.shape.domain
     U, V = np.meshgrid(np.linspace(u0, u1, 19), np.linspace(v0, v1, 24, endpoint=False))
-    P, N = part.shape.point(U, V).reshape(-1, 3), part.shape.normal(U, V).reshape(-1, 3)
+    N, regular = part.shape.regular_normals(U, V)
+    P, N = part.shape.point(U, V).reshape(-1, 3), N.reshape(-1, 3)
     tip = T[:3, :3] @ hand.fingertip("thumb", q) + T[:3, 3]
-    keep = N @ prefer > np.cos(np.radians(within_deg))
+    # points without a normal (eq. 5.1: a mesh's X(u, v) where rays miss it) are no targets
+    keep = regular.ravel() & (np.where(regular.ravel(), N @ prefer, -np.inf)
+                              > np.cos(np.radians(within_deg)))
     P, N = P[keep], N[keep]
     if not len(P):
         return None
@@ -200,8 +203,9 @@ def thumb_tip_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 45.0
 
     (u0, u1), (v0, v1) = part.shape.domain
     U, V = np.meshgrid(np.linspace(u0, u1, 19), np.linspace(v0, v1, 24, endpoint=False))
-    P, N = part.shape.point(U, V).reshape(-1, 3), part.shape.normal(U, V).reshape(-1, 3)
-    cos = N @ prefer
+    N, regular = part.shape.regular_normals(U, V)
+    P, N = part.shape.point(U, V).reshape(-1, 3), N.reshape(-1, 3)
+    cos = np.where(regular.ravel(), N @ prefer, -np.inf)  # no normal: no target
     keep = np.flatnonzero(cos > np.cos(np.radians(within_deg)))
     if not len(keep):
         return None
