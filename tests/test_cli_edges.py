@@ -240,3 +240,47 @@ def test_grasp_headline_carries_the_mechanics_verdict(capsys, tmp_path):
     assert main(["grasp", "joystick", "--task", "pull"]) == 0
     head = capsys.readouterr().out.splitlines()[0]
     assert head.startswith("joystick, task pull: PG on the stick") and ";" not in head, head
+
+
+def test_grasp_says_which_figures_it_did_not_write(capsys, tmp_path, monkeypatch):
+    """A figure asked for that cannot be drawn is named, never silently missing: the touch's
+    physics check does not run (no rollout), a kept wrist out of reach (no plot, no physics),
+    a refused grasp (no plot, no rollout)."""
+    import handsym.grasp
+    from handsym.grasp import GraspError
+
+    roll, fig = tmp_path / "roll.png", tmp_path / "grasp.png"
+    assert main(["grasp", "ball", "--task", "touch", "--simulate", "--rollout", str(roll)]) == 0
+    out = capsys.readouterr().out
+    assert "physics: not checked (a touch holds nothing" in out
+    assert f"no figure written to {roll} (--rollout): the physics check did not run" in out
+    assert not roll.exists()
+    assert main(["grasp", "bottle", "--task", "move", "--keep-wrist", "--simulate",
+                 "--plot", str(fig), "--rollout", str(roll)]) == 1
+    out = capsys.readouterr().out
+    assert "physics: not checked (the object is out of reach)" in out
+    for opt, path in (("--plot", fig), ("--rollout", roll)):
+        assert f"no figure written to {path} ({opt}): the object is out of reach" in out
+    assert not fig.exists() and not roll.exists()
+
+    def refuse(*args, **kwargs):
+        raise GraspError("the index cannot reach its contact (3.4 mm away)", "reach")
+
+    monkeypatch.setattr(handsym.grasp, "plan", refuse)
+    assert main(["grasp", "ball", "--task", "hold", "--plot", str(fig)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out == ["handsym grasp: no grasp: the index cannot reach its contact (3.4 mm away)",
+                   f"no figure written to {fig} (--plot): there is no grasp to draw"]
+
+
+def test_objects_says_a_file_without_a_decision_has_no_inputs(capsys, tmp_path):
+    cup = tmp_path / "cup.toml"
+    cup.write_text('name = "cup"\ndensity = 1.0\ntasks = ["move"]\n[[part]]\nname = "cup"\n'
+                   'shape = "cylinder"\nradius = 35.0\nheight = 100.0\n'
+                   'center = [0.0, 0.0, 50.0]\n')
+    assert main(["objects", str(cup)]) == 0
+    out = capsys.readouterr().out
+    assert "grasp auto: PG on the cup (wrap)" in out
+    assert "decision inputs: none (the file gives no [decision]" in out
+    assert main(["objects", "mug"]) == 0
+    assert "decision inputs: task, temperature, weight" in capsys.readouterr().out

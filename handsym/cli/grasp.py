@@ -67,6 +67,9 @@ def run(args) -> int:
             print(json.dumps({"object": obj.name, "task": args.task, "error": str(exc)}))
         else:
             print(f"handsym grasp: no grasp: {exc}")
+            for opt, path in (("--plot", args.plot), ("--rollout", args.rollout)):
+                if path is not None:
+                    print(f"no figure written to {path} ({opt}): there is no grasp to draw")
         return 1
     if args.plot is not None and p.reachable:
         from handsym.grasp.plotting import plot_plan
@@ -88,8 +91,11 @@ def run(args) -> int:
     print()
     print(p.explanation)
     if not p.reachable:
-        if args.plot is not None:
-            print(f"no figure written to {args.plot}: the object is out of reach")
+        if args.simulate:
+            print("physics: not checked (the object is out of reach)")
+        for opt, path in (("--plot", args.plot), ("--rollout", args.rollout)):
+            if path is not None:
+                print(f"no figure written to {path} ({opt}): the object is out of reach")
         return 1
     from handsym.model import JOINT_NAMES
 
@@ -107,6 +113,9 @@ def run(args) -> int:
             print(f"  {c.finger + ' ' + c.segment:<18}{t:>26}{a:>28}{c.distance:8.3f}")
     print()
     print(mechanics[0])
+    if args.rollout is not None and getattr(p, "physics", None) is None:
+        print(f"\nno figure written to {args.rollout} (--rollout): the physics check did not "
+              "run (its line in the explanation says why)")
     if args.plot is not None:
         print(f"\nwrote {args.plot}")
     return 0

@@ -30,5 +30,7 @@ def run(args) -> int:
         if args.names:
             for g, s in o.grasps.items():
                 print(f"    grasp {g}: {s.action} on the {s.part} ({s.method})")
-            print(f"    decision inputs: {', '.join(o.decision.encoding)}")
+            inputs = ", ".join(o.decision.encoding) or (
+                "none (the file gives no [decision]: one grasp type, the planner's)")
+            print(f"    decision inputs: {inputs}")
     return 0
