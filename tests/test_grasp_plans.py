@@ -370,7 +370,41 @@ def test_an_object_with_geometry_and_tasks_only_plans():
     assert spec.at is None and spec.fingers_along is None and spec.method == "wrap"
     p = plan(HAND, can, "lift", verify=False)
     assert p.action == "PG" and "found by the planner" in p.explanation
+    # no site in the file: the notes do not speak of "the file's site" failing
+    site = next(line for line in p.explanation.splitlines() if line.startswith("site: "))
+    assert site.startswith("site: the file gives none; found by the planner: at = "), site
     _check_plan_geometry(p, can, HAND)
+
+
+def test_a_refusal_says_whose_site_failed(monkeypatch):
+    """Every site fails: the reason is the file's own site's when it gives one ("and 4 other
+    sites ... fail too"), else the first of the planner's sites' (it said "4 other" of 4)."""
+    from handsym.grasp import sites
+    from handsym.grasp.methods import METHODS
+
+    calls = []
+
+    def fails(hand, obj, spec, *args):
+        calls.append(spec.at)
+        exc = GraspError(f"site {len(calls)} fails", "contacts")
+        exc.checks = ()  # a grasp made that fails its checks: other sites may repair it
+        raise exc
+
+    monkeypatch.setattr(sites, "_attempt", fails)
+    can = parse_object(GEOMETRY_ONLY, "can.toml")
+    spec = can.grasps["auto"]
+    with pytest.raises(GraspError) as e:
+        sites.find_grasp(HAND, can, spec, can.parts["body"], (), METHODS["wrap"])
+    assert str(e.value) == (f"site 1 fails (at the first of {len(calls)} sites the planner "
+                            "tried (the file gives none); the others fail too)")
+    assert e.value.reason == "contacts" and len(calls) == sites.MAX_SITES
+    calls.clear()
+    own = dataclasses.replace(spec, at=(0.0, 1.0), fingers_along=(0.0, 0.0, 1.0))
+    with pytest.raises(GraspError) as e:
+        sites.find_grasp(HAND, can, own, can.parts["body"], (), METHODS["wrap"])
+    assert calls[0] == (0.0, 1.0)
+    assert str(e.value) == (f"site 1 fails (and {len(calls) - 1} other sites the planner "
+                            "tried fail too)")
 
 
 @pytest.mark.slow

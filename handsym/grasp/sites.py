@@ -217,6 +217,7 @@ def find_grasp(hand: Hand, obj, spec, part, fingers, method, *, needs_opposition
         if getattr(first, "checks", None) is None:
             # the method's own search found nothing at this site: more sites would repeat it
             raise first
+    file_site = first  # the file's own site's failure, None when the file gives no site
     found = []
     tried = 0
     for cand in candidate_specs(spec, part, support_plane(obj)):
@@ -235,13 +236,16 @@ def find_grasp(hand: Hand, obj, spec, part, fingers, method, *, needs_opposition
         found.append((score(hand, hg.q, checks), cand, hg, checks))
     if not found:
         why = first if first is not None else GraspError("no site tried", "geometry")
-        exc = GraspError(f"{why} (and {tried} other sites the planner tried fail too)",
-                         getattr(why, "reason", None) or "geometry")
+        # the reason is the file's site's, else the first of the planner's own sites'
+        others = (f"and {tried} other sites the planner tried fail too" if file_site
+                  is not None else f"at the first of {tried} sites the planner tried (the "
+                  "file gives none); the others fail too")
+        exc = GraspError(f"{why} ({others})", getattr(why, "reason", None) or "geometry")
         exc.measured = next((m for m in measured if m), ())
         raise exc
     s, cand, hg, checks = min(found, key=lambda x: x[0])
-    where = (f"the file's site fails ({first.reason}: {first}); " if first is not None
-             else "")
+    where = (f"the file's site fails ({file_site.reason}: {file_site}); "
+             if file_site is not None else "the file gives none; ")
     u, v = cand.at
     note = (f"site: {where}found by the planner: at = ({u:.3f}, {v:.3f}), fingers along "
             f"{np.round(cand.fingers_along, 3).tolist()} (score {s:.3f}, of {tried} tried)")
