@@ -213,6 +213,7 @@ name = "body"
 shape = "cylinder"
 radius = 30.0
 height = 80.0
+center = [0.0, 0.0, 40.0]
 [decision]
 default = "side"
 [decision.encoding]
@@ -265,6 +266,25 @@ def test_malformed_object_files(kind, tmp_path):
 def test_good_file_parses():
     cup = parse_object(GOOD, "cup.toml")
     assert cup.name == "cup" and cup.decision.grasp_types == ("side",)
+
+
+@pytest.mark.parametrize("support, center, through", [
+    ("", "[0.0, 0.0, 20.0]", 20.0),  # the table z = 0 by default: the centre at 20, not 40
+    ('[support]\npoint = [0.0, 0.0, 10.0]\n', "[0.0, 0.0, 40.0]", 10.0),
+])
+def test_a_part_through_its_table_is_named(support, center, through):
+    """An object whose part reaches through its table was planned as if the table were not
+    there (the hand above it, the object half inside); a wall or no support is not checked
+    (a lever's post stands in its door)."""
+    text = GOOD.replace("center = [0.0, 0.0, 40.0]", f"center = {center}") + support
+    with pytest.raises(ObjectFileError, match=r"part\[0\]\.center.*'body' reaches "
+                                              f"{through:.1f} mm through it"):
+        parse_object(text, "cup.toml")
+    sunk = GOOD.replace("center = [0.0, 0.0, 40.0]", "center = [0.0, 0.0, 39.5]")
+    assert parse_object(sunk, "cup.toml").parts["body"]  # within the 1 mm of a mesh's rounding
+    wall = GOOD.replace("center = [0.0, 0.0, 40.0]", "center = [0.0, 0.0, 0.0]")
+    assert parse_object(wall + '[support]\nkind = "wall"\nnormal = [0.0, 1.0, 0.0]\n',
+                        "cup.toml").support.kind == "wall"
 
 
 # ---------------------------------------------------------------------------------------------

@@ -86,6 +86,7 @@ def test_bad_support_is_named(tmp_path):
 
 def test_a_good_mesh_file_loads_in_either_unit(tmp_path):
     box = trimesh.creation.box(extents=(40.0, 30.0, 20.0))
+    box.apply_translation((0.0, 0.0, 10.0))  # on its table (z = 0), not through it
     obj = parse_object(mesh_file(tmp_path, box), str(tmp_path / "t.toml"))
     assert obj.volume == pytest.approx(24000.0, rel=1e-9)
     metres = box.copy().apply_scale(1e-3)
@@ -96,7 +97,7 @@ def test_a_good_mesh_file_loads_in_either_unit(tmp_path):
     ball = collision.primitive_collider("p", Sphere(np.array([0.0, 0.0, 30.0]), np.eye(3),
                                                     radius=5.0))
     d = ball.distances(collision.object_collider(obj))[0]
-    assert d.distance == pytest.approx(30.0 - 10.0 - 5.0, abs=1e-6)
+    assert d.distance == pytest.approx(30.0 - 20.0 - 5.0, abs=1e-6)
 
 
 @pytest.mark.parametrize("case, says", [

@@ -206,6 +206,8 @@ def parse_object(text: str, source: str = "<string>", base_dir=None) -> GraspObj
                              r.get(st, "push_force", "stability.", "positive number (N)"))
 
     support = _parse_support(r, data.get("support", {}))
+    if support is not None and support.kind == "table":
+        _check_above_table(r, parts, support)
     return GraspObject(name, description, source, MappingProxyType(parts), density,
                        temperature, fragility, tasks, _frozen(initial), _frozen(final),
                        decision, MappingProxyType(grasps), stab, weight_class, turn,
@@ -232,6 +234,26 @@ def _parse_support(r: _Reader, t) -> Support | None:
     if np.linalg.norm(normal) < 1e-12:
         raise r.err("support.normal", "a non-zero direction", list(normal))
     return Support(kind, _frozen(point), _frozen(normal / np.linalg.norm(normal)))
+
+
+#: mm: how far a part may reach through the table it rests on (its mesh's rounding)
+TABLE_TOLERANCE = 1.0
+
+
+def _check_above_table(r: _Reader, parts, support) -> None:
+    """An object rests on its table: no part reaches through it (a part placed by a wrong
+    ``center``, e.g. the cylinder's centre at its base, planned as if the table were not
+    there: the hand above it, the object half inside). A wall is not checked: a lever's
+    post may stand in its door."""
+    for k, part in enumerate(parts.values()):
+        low = float(np.min((part.shape.mesh().vertices - support.point) @ support.normal))
+        if low < -TABLE_TOLERANCE:
+            pt, n = (f"[{', '.join(f'{x:g}' for x in v)}]" for v in (support.point,
+                                                                      support.normal))
+            raise r.err(f"part[{k}].center", f"a part on or above its table (the plane "
+                        f"through {pt} mm, normal {n}; see [support]): '{part.name}' reaches "
+                        f"{-low:.1f} mm through it; move its center that much along the "
+                        "normal")
 
 
 def _parse_part(r: _Reader, t: dict, prefix: str) -> Part:
