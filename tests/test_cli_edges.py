@@ -251,7 +251,8 @@ def test_grasp_says_which_figures_it_did_not_write(capsys, tmp_path, monkeypatch
 
     roll, fig = tmp_path / "roll.png", tmp_path / "grasp.png"
     assert main(["grasp", "ball", "--task", "touch", "--simulate", "--rollout", str(roll)]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
+    assert "note:" not in err  # HL 190, HB 90: inside the planner's range
     assert "physics: not checked (a touch holds nothing" in out
     assert f"no figure written to {roll} (--rollout): the physics check did not run" in out
     assert not roll.exists()
@@ -284,3 +285,12 @@ def test_objects_says_a_file_without_a_decision_has_no_inputs(capsys, tmp_path):
     assert "decision inputs: none (the file gives no [decision]" in out
     assert main(["objects", "mug"]) == 0
     assert "decision inputs: task, temperature, weight" in capsys.readouterr().out
+
+
+def test_grasp_notes_a_hand_outside_the_planners_range(capsys):
+    # planned anyway (a population's tails are), with one line on stderr saying so
+    assert main(["grasp", "ball", "--task", "touch", "--hl", "230", "--hb", "70"]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("ball, task touch: TO on the ball")
+    assert ("handsym grasp: note: HL 230 mm, HB 70 mm is outside the sizes the planner is "
+            "built and tested for (HL 160-220 mm, HB 70-100 mm); planned anyway") in err

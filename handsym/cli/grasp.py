@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 from handsym.cli.common import (
@@ -54,6 +55,7 @@ def run(args) -> int:
     if args.rollout is not None and not args.simulate:
         raise ValueError("--rollout draws the physics check: give --simulate too")
     hand = hand_from_args(args)
+    _note_size(hand)
     if args.plot is not None:
         output_file(args.plot, "--plot", image_formats())
     if args.rollout is not None:
@@ -119,6 +121,18 @@ def run(args) -> int:
     if args.plot is not None:
         print(f"\nwrote {args.plot}")
     return 0
+
+
+def _note_size(hand) -> None:
+    """A hand outside the sizes the planner is built and tested for is planned anyway (a
+    population's tails are), with a note on stderr saying so."""
+    from handsym.population.distributions import SUPPORTED_HB, SUPPORTED_HL, supported
+
+    if not supported(hand.hl, hand.hb):
+        print(f"handsym grasp: note: HL {hand.hl:g} mm, HB {hand.hb:g} mm is outside the sizes "
+              f"the planner is built and tested for (HL {SUPPORTED_HL[0]:g}-"
+              f"{SUPPORTED_HL[1]:g} mm, HB {SUPPORTED_HB[0]:g}-{SUPPORTED_HB[1]:g} mm); "
+              "planned anyway", file=sys.stderr)
 
 
 def _verdict(p) -> str:
