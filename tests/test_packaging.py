@@ -27,3 +27,13 @@ def test_every_data_file_is_covered():
     missing = [p for p in data
                if not any(p.relative_to(ROOT / "handsym").match(pat) for pat in patterns)]
     assert missing == [], "add patterns for these to [tool.setuptools.package-data]"
+
+
+def test_every_data_folder_is_listed():
+    # setuptools takes a folder under handsym/ as an importable (namespace) package and warns
+    # at every build that it "would be ignored" unless it is listed (its files come from
+    # package-data either way)
+    listed = set(_config()["packages"])
+    folders = {".".join(p.relative_to(ROOT).parts) for p in (ROOT / "handsym" / "data").rglob("*")
+               if p.is_dir() and p.name.isidentifier() and "__pycache__" not in p.parts}
+    assert folders and folders - listed == set(), "add these to [tool.setuptools] packages"
