@@ -195,6 +195,13 @@ def test_library_has_the_thesis_objects():
     assert np.all(np.linalg.eigvalsh(mug.inertia) > 0)
 
 
+def test_a_folder_and_a_non_hand_are_named(tmp_path):
+    with pytest.raises(ValueError, match="is a folder, not a .toml file"):
+        load_object(tmp_path)  # said "does not exist"
+    with pytest.raises(ValueError, match="hand must be a handsym.Hand, got 'right'"):
+        plan("right", "mug", "drink")  # was an AttributeError on 'str'.hl
+
+
 def test_load_from_a_users_path(tmp_path):
     text = (load_object.__globals__["resources"].files("handsym") / "data" / "objects"
             / "ball.toml").read_text()

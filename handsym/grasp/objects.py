@@ -60,6 +60,8 @@ def load_object(name_or_path) -> GraspObject:
                                           and (name_or_path.endswith(".toml")
                                                or "/" in name_or_path)):
         path = Path(name_or_path)
+        if path.is_dir():
+            raise ValueError(f"object file {path} is a folder, not a .toml file")
         if not path.is_file():
             raise ValueError(f"object file {path} does not exist")
         text = path.read_text(encoding="utf-8")

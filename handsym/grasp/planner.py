@@ -231,6 +231,8 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     the plan (the explanation names the grasps tried), else the chosen grasp with its verdict.
 
     """
+    if not isinstance(hand, Hand):
+        raise ValueError(f"hand must be a handsym.Hand, got {hand!r}")
     if isinstance(obj, str):
         obj = load_object(obj)
     if not isinstance(obj, GraspObject):
