@@ -331,3 +331,24 @@ def test_the_hand_carries_its_own_weight():
     for g in 9.81 * np.vstack([np.eye(3), -np.eye(3)]):
         assert moved(xml, g) < 0.1, moved(xml, g)
     assert moved(re.sub(r' gravcomp="[^"]*"', "", xml), [0.0, 0.0, -9.81]) > 2.0
+
+
+def test_rollout_figure_has_a_legend_and_no_negative_zero():
+    # a synthetic rollout (the figure reads the runs' keyframes and the plan's object only)
+    from types import SimpleNamespace
+
+    from handsym.grasp.physics import Rollout, Run, plot_rollout
+
+    T = np.eye(4)
+    T[:3, 3] = (0.0, 0.0, -30.0)
+    segs = np.array([[[60.0, 0.0, 40.0], [60.0, 0.0, 90.0]]])  # (k, 2, 3) capsule axes
+    run = Run("-z", np.array([-9.81, -0.0, -1e-9]), False, 30.0, 0.0,
+              keyframes=((0.0, np.eye(4), segs), (0.2, T, segs)))
+    rollout = Rollout(False, (run,), 0.002, 2.0, 2.0, "")
+    plan_ = SimpleNamespace(object="ball", task="hold", grasp_object=load_object("ball"))
+    fig = plot_rollout(rollout, plan_)
+    assert "load along [-1.0, 0.0, 0.0], world) -> dropped" in fig._suptitle.get_text()
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["the hand's collision capsules (axes)", "the object's surface"]
+    assert [ax.get_title() for ax in fig.axes] == ["t = 0.00 s\ndrift 0.0 mm",
+                                                   "t = 0.20 s\ndrift 30.0 mm"]

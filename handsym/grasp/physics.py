@@ -469,6 +469,14 @@ def plot_rollout(rollout: Rollout, plan, path=None, run: str | None = None):
         ax.tick_params(labelsize=6)
     g = chosen.gravity / np.linalg.norm(chosen.gravity)
     fig.suptitle(f"{plan.object}, {plan.task}: run '{chosen.name}' (load along "
-                 f"{np.round(g, 2).tolist()}, world) -> {'held' if chosen.held else 'dropped'};"
-                 " mm, world frame", fontsize=10)
+                 f"{(np.round(g, 2) + 0.0).tolist()}, world) -> "  # + 0.0: no "-0.0"
+                 f"{'held' if chosen.held else 'dropped'}; mm, world frame", fontsize=10)
+    from matplotlib.lines import Line2D
+
+    fig.legend(handles=[Line2D([], [], color="peru", lw=4,
+                               label="the hand's collision capsules (axes)"),
+                        Line2D([], [], color="tab:blue", marker="o", ls="", ms=3,
+                               label="the object's surface")],
+               loc="lower center", ncol=2, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, -0.06))
     return save(fig, path, dpi=110, bbox_inches="tight")
