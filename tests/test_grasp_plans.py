@@ -376,6 +376,17 @@ def test_an_object_with_geometry_and_tasks_only_plans():
     _check_plan_geometry(p, can, HAND)
 
 
+def test_a_geometry_only_cylinder_is_wrapped_obliquely():
+    # the thumb round the far side (a square wrap's meets the near side: a glass dropped in 5
+    # of 7 MuJoCo runs); a box's wrap stays square
+    spec = parse_object(GEOMETRY_ONLY, "can.toml").grasps["auto"]
+    assert (spec.method, dict(spec.options)) == ("wrap", {"oblique_deg": 30.0})
+    box = GEOMETRY_ONLY.replace('shape = "cylinder"\nradius = 33.0\nheight = 115.0',
+                                'shape = "box"\nextent = [60.0, 40.0, 115.0]')
+    spec = parse_object(box, "box.toml").grasps["auto"]
+    assert (spec.method, dict(spec.options)) == ("wrap", {})
+
+
 def test_a_refusal_says_whose_site_failed(monkeypatch):
     """Every site fails: the reason is the file's own site's when it gives one ("and 4 other
     sites ... fail too"), else the first of the planner's sites' (it said "4 other" of 4)."""

@@ -326,8 +326,12 @@ def _default_grasps(parts, tasks):
         action, method = "PG", "wrap"
     else:
         action, method = "PH", "spread"
+    # a cylinder lies obliquely across the palm, the thumb round its far side (Napier's power
+    # grip, as the bottle's and the mug's files say): square to the palm the model's thumb
+    # meets only the near side (a 70 mm glass held 2 of 7 runs square, 7 of 7 oblique)
+    opts = {"oblique_deg": 30.0} if method == "wrap" and kind == "cylinder" else {}
     spec = GraspSpec("auto", part.name, action, method, None, None, None, None, None,
-                     MappingProxyType({}))
+                     MappingProxyType(opts))
     return DecisionNetwork({}, (), "auto"), {"auto": spec}
 
 
