@@ -363,6 +363,43 @@ center = [0.0, 0.0, 57.5]
 """
 
 
+PEN = """
+name = "pen"
+description = "a ballpoint pen lying on the table: geometry and tasks only"
+density = 1.2
+tasks = ["pick"]
+[[part]]
+name = "barrel"
+shape = "cylinder"
+radius = 5.0
+height = 140.0
+center = [0.0, 0.0, 5.0]
+axis = [1.0, 0.0, 0.0]
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("hl, hb", [(190.0, 90.0), (215.0, 100.0)])
+def test_a_pen_lying_on_the_table_is_picked_up_from_above(hl, hb):
+    """Issue 12's pen: no part of the hand below the table (its lowest point by FK of the
+    body's capsules here), the thumb and the index on either side of the pen, every check
+    passed; at HL 190 it holds in MuJoCo (the contacts 20° above the axis: the line between
+    them inside the friction cones)."""
+    from handsym.grasp.physics import simulate
+
+    pen = parse_object(PEN, "pen.toml")
+    assert pen.grasps["auto"].method == "pinch"
+    hand = Hand(hl, hb)
+    p = plan(hand, pen, "pick", verify=False)
+    assert p.action == "PI1" and all(c.ok for c in p.checks), p.checks
+    caps = hand.with_wrist_pose(p.wrist_pose).body(p.q, frame="world").capsules
+    assert min(min(c.p0[2] - c.r0, c.p1[2] - c.r1) for c in caps) >= -0.5  # the table: z = 0
+    sides = {c.finger: np.sign(c.target[1]) for c in p.contacts}
+    assert sides == {"thumb": -1.0, "index": 1.0}
+    if hl == 190.0:
+        assert simulate(p, verdict_only=True).held
+
+
 @pytest.mark.slow
 def test_an_object_with_geometry_and_tasks_only_plans():
     can = parse_object(GEOMETRY_ONLY, "can.toml")

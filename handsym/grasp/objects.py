@@ -312,7 +312,8 @@ def _parse_part(r: _Reader, t: dict, prefix: str) -> Part:
 def _default_grasps(parts, tasks):
     """For a file with no [decision] and no [grasp]: one grasp type, "auto", on the largest
     part, its action and method from the part's shape and size (Section 5.7's rules: a part
-    the hand can close round is grasped with power, a thin one pinched, a handle hooked, a
+    the hand can close round is grasped with power, a thin one (under 30 mm: a box's
+    thickness, a cylinder's diameter) pinched, a handle hooked, a
     sphere held at its fingertips); the site is the planner's to find."""
     part = max(parts.values(), key=lambda p: p.shape.volume)
     kind = part.shape.kind
@@ -320,7 +321,9 @@ def _default_grasps(parts, tasks):
         action, method = "PH", "hook"
     elif kind == "sphere":
         action, method = "PH", "sphere_precision"
-    elif kind == "box" and min(part.shape.extent) <= 30.0:
+    elif (kind == "box" and min(part.shape.extent) <= 30.0) or (
+            kind == "cylinder" and part.shape.radius <= 15.0):
+        # thinner than 30 mm: pinched (a pen lying on the table from above, methods.pinch)
         action, method = "PI", "pinch"
     elif kind in ("cylinder", "box") and part.rho <= 45.0:
         action, method = "PG", "wrap"

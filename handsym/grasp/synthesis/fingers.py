@@ -15,6 +15,7 @@ from handsym.grasp.synthesis.body import (
     pad_target,
     segment_contact,
     self_clearance,
+    support_height,
 )
 from handsym.grasp.synthesis.checks import CONTACT_TOL, check_grasp, enters, penetrations
 from handsym.grasp.synthesis.geometry import pose, q_with, segment_names
@@ -38,8 +39,10 @@ def cupped_tips(hand: Hand) -> np.ndarray:
 
 def free_posture(hand: Hand, obj, q, T, finger) -> np.ndarray:
     """A finger not in the grasp: neutral, else flexed, else extended, each also with its
-    ab/ad between its neighbours'; the first that clears the object and the rest of the hand
-    (:func:`~.body.self_clearance`), else the first that clears the object."""
+    ab/ad between its neighbours'; the first that clears the object, the rest of the hand
+    (:func:`~.body.self_clearance`) and the object's support (:func:`~.body.support_height`:
+    a pen's pinch from above, the fingers left neutral hung through the table), else the
+    first that clears the object and the hand, else the first that clears the object."""
     idx = list(hand.finger_joints(finger))
     lo, hi = hand.joint_limits[idx, 0], hand.joint_limits[idx, 1]
     options = [hand.neutral_posture[idx], np.clip(lo + 0.85 * (hi - lo), lo, hi),
@@ -54,13 +57,17 @@ def free_posture(hand: Hand, obj, q, T, finger) -> np.ndarray:
             alt = qf.copy()
             alt[j] = np.clip(between, lo[j], hi[j])
             options.append(alt)
-    clear = None
+    clear = apart = None
     for qf in options:
         qq = q_with(hand, q, finger, qf)
         if not [p for p in penetrations(obj, hand, qq, T) if p[0] == finger]:
             if self_clearance(hand, qq, finger) >= 0.0:
-                return qq
+                if support_height(obj, hand, qq, T, finger=finger) >= -CONTACT_TOL:
+                    return qq
+                apart = qq if apart is None else apart
             clear = qq if clear is None else clear
+    if apart is not None:
+        return apart
     if clear is not None:
         return clear
     raise GraspError(f"the {finger} (not in the grasp) cannot be kept out of the object",
