@@ -301,3 +301,35 @@ def test_a_ring_mesh_has_no_normal_through_its_hole_and_its_sites_skip_it(tmp_pa
     sites = candidate_specs(obj.grasps["move"], part, (np.zeros(3), np.array([0.0, 0, 1])))
     assert sites and all(np.isfinite(s.fingers_along).all() for s in sites)
     assert all(part.shape.regular_normals(*s.at)[1] for s in sites)
+
+
+GEOMETRY_ONLY = """
+name = "{name}"
+density = 0.4
+tasks = ["move"]
+[[part]]
+name = "body"
+{part}
+"""
+
+
+@pytest.mark.parametrize("mesh, primitive, z", [
+    (trimesh.creation.cylinder(radius=35.0, height=120.0, sections=64),
+     'shape = "cylinder"\nradius = 35.0\nheight = 120.0', 60.0),
+    (trimesh.creation.box(extents=(60.0, 80.0, 100.0)),
+     'shape = "box"\nextent = [60.0, 80.0, 100.0]', 50.0),
+    (trimesh.creation.box(extents=(20.0, 80.0, 100.0)),
+     'shape = "box"\nextent = [20.0, 80.0, 100.0]', 50.0),
+], ids=["glass", "box", "thin box"])
+def test_a_geometry_only_mesh_gets_the_primitives_grasp(tmp_path, mesh, primitive, z):
+    """A file with geometry and tasks only: the mesh is grasped as the primitive it is (a mesh
+    glass wrapped obliquely as the cylinder glass is, not spread at the fingertips; a round
+    mesh is still spread: objects._default_grasps)."""
+    mesh.export(tmp_path / "m.stl")
+    at = f"\ncenter = [0.0, 0.0, {z}]"
+    m = parse_object(GEOMETRY_ONLY.format(
+        name="m", part='shape = "mesh"\nfile = "m.stl"\nunit = "mm"' + at),
+        str(tmp_path / "m.toml")).grasps["auto"]
+    p = parse_object(GEOMETRY_ONLY.format(name="p", part=primitive + at),
+                     str(tmp_path / "p.toml")).grasps["auto"]
+    assert (m.action, m.method, dict(m.options)) == (p.action, p.method, dict(p.options))

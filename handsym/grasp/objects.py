@@ -317,12 +317,30 @@ def _default_grasps(parts, tasks):
     sphere held at its fingertips); the site is the planner's to find."""
     part = max(parts.values(), key=lambda p: p.shape.volume)
     kind = part.shape.kind
+    if kind == "mesh":
+        # a mesh by its oriented bounding box, as the primitive it is nearest (so that a mesh
+        # glass gets the primitive glass's grasp): thinner than 30 mm a box to pinch; its
+        # extents within 20 % and filling under 0.65 of the box (a ball 0.52, a cylinder
+        # 0.79) round: spread at the fingertips (the sphere precision grasp needs a sphere's
+        # radius, and on a mesh its search took 163 s of CPU for a 30 mm ball); a round
+        # cross-section (the two smaller extents within 20 %) a cylinder; else a box
+        e = np.sort(part.shape.surface.bounding_box_oriented.primitive.extents)
+        fill = part.shape.volume / float(np.prod(e))
+        thin = e[0] <= 30.0
+        if not thin and e[0] >= 0.8 * e[2] and fill < 0.65:
+            kind = "mesh"  # spread, below
+        elif not thin and e[0] >= 0.8 * e[1]:
+            kind = "cylinder"
+        else:
+            kind = "box"
+    else:
+        thin = kind == "box" and min(part.shape.extent) <= 30.0
     if kind == "torus":
         action, method = "PH", "hook"
     elif kind == "sphere":
         action, method = "PH", "sphere_precision"
-    elif (kind == "box" and min(part.shape.extent) <= 30.0) or (
-            kind == "cylinder" and part.shape.radius <= 15.0):
+    elif thin or (kind == "cylinder" and part.shape.kind == "cylinder"
+                  and part.shape.radius <= 15.0):
         # thinner than 30 mm: pinched (a pen lying on the table from above, methods.pinch)
         action, method = "PI", "pinch"
     elif kind in ("cylinder", "box") and part.rho <= 45.0:
