@@ -29,6 +29,7 @@ code("""
 %matplotlib inline
 import logging
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -118,14 +119,21 @@ extra_hands = pd.DataFrame({"hand": np.arange(len(extra)), "hl": extra.hl, "hb":
 population_cases = [("mug", "drink"), ("bottle", "move")]
 mesh_cases = [("mug_mesh", "move"), ("screwdriver", "turn")]
 results, fam_results = {}, {}
-with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                  env={"HANDSYM_NUM_THREADS": "1"}) as cluster, Client(cluster) as client:
+# the eight runs submitted together (one thread each waits on the shared client), so that
+# neither worker idles while another run's last chunk finishes
+cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                       dashboard_address=":0", env={"HANDSYM_NUM_THREADS": "1"})
+with cluster, Client(cluster) as client, ThreadPoolExecutor(8) as pool:
+    jobs = {}
     for obj, task in population_cases + mesh_cases:
         study = Accommodation(obj, task)
-        results[obj] = run(study, hands, seed=5, client=client, chunk_size=3, progress=False)
         few = extra_hands if (obj, task) in population_cases else \
             extra_hands[extra_hands.group.isin(["centre", "B1", "B3", "B5", "B7"])]
-        fam_results[obj] = run(study, few, client=client, chunk_size=1, progress=False)
+        jobs[obj] = (pool.submit(run, study, hands, seed=5, client=client, chunk_size=3,
+                                 progress=False),
+                     pool.submit(run, study, few, client=client, chunk_size=1, progress=False))
+    for obj, (pop_job, fam_job) in jobs.items():
+        results[obj], fam_results[obj] = pop_job.result(), fam_job.result()
 
 
 def before_physics(table):  # passed the checks and the statics (held or dropped in MuJoCo)
