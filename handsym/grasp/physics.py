@@ -34,7 +34,9 @@ from __future__ import annotations
 
 import copy
 import math
+import queue
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -369,44 +371,33 @@ def simulate(plan, *, duration: float = DURATION, timestep: float = TIMESTEP,
                 first_drop[0] = min(first_drop[0], i)
         return Run(names[i], np.array(acc), held, worst_mm, worst_deg, tuple(frames)), depth
 
-    n_threads = max(1, min(len(names), n_workers))
-    todo = iter(range(len(names)))
-    results: dict[int, tuple] = {}
-    failed: list[BaseException] = []
-
-    def worker(model, data):
-        while True:
-            with lock:
-                i = next(todo, None) if not failed else None
-            if i is None or (verdict_only and first_drop[0] < i):
-                return
-            try:
-                r = one_run(i, model, data)
-            except BaseException as e:  # raised in the caller's thread below
-                with lock:
-                    failed.append(e)
-                return
-            if r is not None:
-                with lock:
-                    results[i] = r
-
     # MuJoCo's mj_step releases the GIL: each thread steps its own copy of the model (the runs
-    # set its gravity and servo gains) and its own data; the runs are independent of each other
-    pairs = [(model, data)] + [(m, mujoco.MjData(m)) for m in
-                               (copy.deepcopy(model) for _ in range(n_threads - 1))]
+    # set its gravity and servo gains) and its own data, taken from ``spare`` for one run
+    n_threads = max(1, min(len(names), n_workers))
+    spare = queue.SimpleQueue()
+    spare.put((model, data))
+    for _ in range(n_threads - 1):
+        m = copy.deepcopy(model)
+        spare.put((m, mujoco.MjData(m)))
+
+    def task(i):
+        if verdict_only and first_drop[0] < i:
+            return None
+        pair = spare.get()
+        try:
+            return one_run(i, *pair)
+        finally:
+            spare.put(pair)
+
     if n_threads == 1:
-        worker(model, data)
+        out = [task(i) for i in range(len(names))]
     else:
-        threads = [threading.Thread(target=worker, args=pair, daemon=True) for pair in pairs]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-    if failed:
-        raise failed[0]
+        with ThreadPoolExecutor(n_threads) as pool:
+            out = list(pool.map(task, range(len(names))))
     cut = first_drop[0] if verdict_only else len(names)
-    runs = [results[i][0] for i in sorted(results) if i <= cut]
-    depth = max([0.0] + [results[i][1] for i in sorted(results) if i <= cut])
+    done = [r for r in out[:cut + 1] if r is not None]
+    runs = [r for r, _ in done]
+    depth = max([0.0] + [d for _, d in done])
     decisive = [r for r in runs if r.name == "task" or not pull_push]
     note = "squeeze: " + how
     if pull_push:
