@@ -294,7 +294,7 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     method = METHODS[spec.heavy_method if use_heavy and spec.heavy_method else spec.method]
     hands = [hand]
     specs = [spec]
-    if n_hands == 1 and hand.side == "left" and method is METHODS["wrap"] \
+    if n_hands == 1 and hand.side == "left" and method.mirrors_site \
             and spec.fingers_along is not None:
         # the file's site is the right hand's (the thesis's virtual human is right-handed): a
         # left hand's wrap is its mirror image in the plane of the palm's normal and the thumb's

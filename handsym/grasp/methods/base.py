@@ -18,13 +18,16 @@ class GraspMethod:
     fingertip targets, which the planner may re-solve by whole-hand IK (least discomfort);
     False for methods that close the fingers until contact. ``shapes``: the primitive kinds
     the method applies to (``None``: any), used when the planner chooses a method itself.
-    ``opposition``: the thumb must oppose the fingers."""
+    ``opposition``: the thumb must oppose the fingers. ``mirrors_site``: a file's site (the
+    right hand's) is mirrored for a lone left hand by reversing ``fingers_along`` (the
+    planner does it; a method that mirrors its own direction, as the hook, leaves it False)."""
 
     name: str
     synthesize: Callable
     fingertip_targets: bool = True
     shapes: tuple[str, ...] | None = None
     opposition: bool = False
+    mirrors_site: bool = False
 
     def __call__(self, hand, obj, spec, part, fingers, side="right"):
         return self.synthesize(hand, obj, spec, part, fingers, side=side)

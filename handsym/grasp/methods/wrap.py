@@ -289,4 +289,4 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     return hg
 
 
-METHOD = GraspMethod("wrap", wrap, fingertip_targets=False)
+METHOD = GraspMethod("wrap", wrap, fingertip_targets=False, mirrors_site=True)
