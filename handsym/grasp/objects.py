@@ -309,6 +309,26 @@ def _parse_part(r: _Reader, t: dict, prefix: str) -> Part:
     return Part(name, prim, rho)
 
 
+def _nearest_primitive(shape) -> tuple[str, float]:
+    """(kind, thickness mm) by which a part's grasp is chosen: a primitive's own kind and its
+    smallest dimension across (a box's extent, a cylinder's diameter); a mesh as the primitive
+    its oriented bounding box is nearest (so that a mesh glass gets the primitive glass's
+    grasp): its extents within 20 % and filling under 0.65 of the box (a ball 0.52, a
+    cylinder 0.79) "round", spread at the fingertips (the sphere precision grasp needs a
+    sphere's radius, and on a mesh its search took 163 s of CPU for a 30 mm ball); a round
+    cross-section (the two smaller extents within 20 %) a cylinder; else a box."""
+    if shape.kind == "box":
+        return "box", float(min(shape.extent))
+    if shape.kind == "cylinder":
+        return "cylinder", 2.0 * shape.radius
+    if shape.kind != "mesh":
+        return shape.kind, np.inf
+    e = np.sort(shape.surface.bounding_box_oriented.primitive.extents)
+    if e[0] > 30.0 and e[0] >= 0.8 * e[2] and shape.volume / float(np.prod(e)) < 0.65:
+        return "round", float(e[0])
+    return ("cylinder" if e[0] > 30.0 and e[0] >= 0.8 * e[1] else "box"), float(e[0])
+
+
 def _default_grasps(parts, tasks):
     """For a file with no [decision] and no [grasp]: one grasp type, "auto", on the largest
     part, its action and method from the part's shape and size (Section 5.7's rules: a part
@@ -316,31 +336,12 @@ def _default_grasps(parts, tasks):
     thickness, a cylinder's diameter) pinched, a handle hooked, a
     sphere held at its fingertips); the site is the planner's to find."""
     part = max(parts.values(), key=lambda p: p.shape.volume)
-    kind = part.shape.kind
-    if kind == "mesh":
-        # a mesh by its oriented bounding box, as the primitive it is nearest (so that a mesh
-        # glass gets the primitive glass's grasp): thinner than 30 mm a box to pinch; its
-        # extents within 20 % and filling under 0.65 of the box (a ball 0.52, a cylinder
-        # 0.79) round: spread at the fingertips (the sphere precision grasp needs a sphere's
-        # radius, and on a mesh its search took 163 s of CPU for a 30 mm ball); a round
-        # cross-section (the two smaller extents within 20 %) a cylinder; else a box
-        e = np.sort(part.shape.surface.bounding_box_oriented.primitive.extents)
-        fill = part.shape.volume / float(np.prod(e))
-        thin = e[0] <= 30.0
-        if not thin and e[0] >= 0.8 * e[2] and fill < 0.65:
-            kind = "mesh"  # spread, below
-        elif not thin and e[0] >= 0.8 * e[1]:
-            kind = "cylinder"
-        else:
-            kind = "box"
-    else:
-        thin = kind == "box" and min(part.shape.extent) <= 30.0
+    kind, thickness = _nearest_primitive(part.shape)
     if kind == "torus":
         action, method = "PH", "hook"
     elif kind == "sphere":
         action, method = "PH", "sphere_precision"
-    elif thin or (kind == "cylinder" and part.shape.kind == "cylinder"
-                  and part.shape.radius <= 15.0):
+    elif kind in ("cylinder", "box") and thickness <= 30.0:
         # thinner than 30 mm: pinched (a pen lying on the table from above, methods.pinch)
         action, method = "PI", "pinch"
     elif kind in ("cylinder", "box") and part.rho <= 45.0:
