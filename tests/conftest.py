@@ -122,6 +122,27 @@ def fresh_cache(tmp_path, monkeypatch):
     functions._reset_compiled()
 
 
+@pytest.fixture
+def damaged_cache(monkeypatch):
+    """``damaged_cache(so, keep)``: a second cache folder beside ``so``'s holding ``so`` cut to
+    ``keep`` bytes (a full disk, a killed copy) with its intact record, made the cache, no
+    library loaded; returns the folder. A second folder because this process has ``so`` mapped
+    (dlopen goes by the path)."""
+    from handsym import functions
+
+    def make(so, keep: int):
+        other = so.parent.parent / "other"
+        other.mkdir()
+        (other / so.name).write_bytes(so.read_bytes()[:keep])
+        record = so.with_suffix(".json")
+        (other / record.name).write_bytes(record.read_bytes())
+        monkeypatch.setenv("HANDSYM_CACHE_DIR", str(other))
+        functions._reset_compiled()
+        return other
+
+    return make
+
+
 #: The longest tests (seconds on a quiet 2-core machine, ``pytest --durations``), started
 #: first: xdist hands out work in collection order, and one of these begun last is the run's
 #: tail (the population notebook begun after everything else made the suite 2 minutes longer).

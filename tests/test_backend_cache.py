@@ -102,7 +102,7 @@ def test_two_processes_compile_a_library_once(compiled_fk, fresh_cache, tmp_path
 
 
 def test_a_damaged_library_is_compiled_again_once(copy_compile, fresh_cache, capfd,
-                                                  monkeypatch):
+                                                  damaged_cache, monkeypatch):
     q = Hand().random_postures(4, 0)
     want = Hand(backend="vm").fingertips(q)
     now = time.time()
@@ -116,14 +116,8 @@ def test_a_damaged_library_is_compiled_again_once(copy_compile, fresh_cache, cap
     so = lib.path
     capfd.readouterr()
 
-    # a truncated library (a full disk, a killed copy): compiled again, right numbers. In a
-    # second folder: this process has the first one loaded (dlopen goes by the path name).
-    other = fresh_cache.parent / "other"
-    other.mkdir()
-    (other / so.name).write_bytes(so.read_bytes()[:1000])
-    (other / so.with_suffix(".json").name).write_bytes(so.with_suffix(".json").read_bytes())
-    monkeypatch.setenv("HANDSYM_CACHE_DIR", str(other))
-    _functions._reset_compiled()
+    # a truncated library (a full disk, a killed copy): compiled again, right numbers
+    damaged_cache(so, 1000)
     np.testing.assert_allclose(Hand(backend="compiled").fingertips(q), want, rtol=0, atol=1e-12)
     err = capfd.readouterr().err
     assert "does not load" in err and err.count("compiled the generated 'fk'") == 1

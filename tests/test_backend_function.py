@@ -37,18 +37,11 @@ def test_a_small_function_compiles_once_and_is_reused(fresh_cache, capfd):
     assert len(list(fresh_cache.glob("fn_hs_test_small-*.so"))) == 2
 
 
-def test_a_truncated_library_is_compiled_again(fresh_cache, capfd, monkeypatch):
+def test_a_truncated_library_is_compiled_again(fresh_cache, damaged_cache, capfd):
     F = _small("hs_test_truncated")
     backend_function.compiled(F, "compiled")
     (so,) = fresh_cache.glob("fn_hs_test_truncated-*.so")
-    # in a second folder: this process has the first one mapped (dlopen goes by the path)
-    other = fresh_cache.parent / "other"
-    other.mkdir()
-    (other / so.name).write_bytes(so.read_bytes()[:500])
-    (other / so.with_suffix(".json").name).write_bytes(so.with_suffix(".json").read_bytes())
-    monkeypatch.setenv("HANDSYM_CACHE_DIR", str(other))
-    from handsym import functions
-    functions._reset_compiled()
+    other = damaged_cache(so, 500)
     capfd.readouterr()
     C = backend_function.compiled(F, "compiled")
     assert capfd.readouterr().err.count("compiled hs_test_truncated") == 1
