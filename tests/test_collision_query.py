@@ -173,6 +173,7 @@ def test_the_palms_bounds_kept_over_small_steps(name, seed, palm_nearest):
     steps = np.cumsum(np.random.default_rng(3).uniform(-0.01, 0.01, (80, 25)), axis=0)
     query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
     path = query._mj
+    path._c = None  # the Python loop, whose steps these are (the C loop's: the same answers)
     path._palm_box = None  # the kept bounds alone (not those for every posture of the box)
     made = []
     palm = path._palm
@@ -246,3 +247,87 @@ def test_the_palms_kept_bounds_follow_the_cmc(name, seed):
         assert (got.shape_a, got.shape_b) == (want.shape_a, want.shape_b)
         nearest.append(want.shape_a)
     assert nearest[0] != "palm" and nearest[-1] == "palm"
+
+
+def _loop_scenes():
+    """(query, postures) of objects of one piece, three parts, and tori's many pieces, the
+    palm nearest in some: random postures about a grasp-like one and a planner's small steps."""
+    rng = np.random.default_rng(11)
+    for name, side, away in (("ball", "left", 0.0), ("joystick", "right", 40.0),
+                             ("mug", "right", 0.0), ("mug", "left", 70.0)):
+        hand, obj, Q = _scene(name, side, 5, away)
+        steps = Q[0] + np.cumsum(rng.uniform(-0.01, 0.01, (60, 25)), axis=0)
+        yield hand, obj, np.vstack([Q, steps])
+    obj = load_object("joystick")
+    hand = _palm_off_the_object(obj, 2, 40.0)
+    yield hand, obj, hand.neutral_posture + np.cumsum(rng.uniform(-0.01, 0.01, (60, 25)), 0)
+
+
+def test_the_loop_in_c_gives_the_python_loops_answers():
+    """The query's loop compiled (:mod:`handsym.collision.compiled`, the default where a C
+    compiler is) and its Python loop: the same distances, shapes, parts and witness points,
+    to the bit, posture after posture (the two keep the same bounds and margins)."""
+    from handsym import backend
+    from handsym.collision import compiled
+
+    try:
+        backend.find_compiler()
+    except backend.CompileError:
+        pytest.skip("no C compiler: the Python loop is all there is")
+    assert compiled.extension() is not None  # a compiler, so the loop must build and load
+    palm = 0
+    for hand, obj, Q in _loop_scenes():
+        fast = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+        slow = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+        assert fast._mj._c is not None
+        slow._mj._c = None
+        for q in Q:
+            a, b = fast.closest(q), slow.closest(q)
+            assert (a.shape_a, a.shape_b, a.distance) == (b.shape_a, b.shape_b, b.distance)
+            assert np.array_equal(a.point_a, b.point_a) and np.array_equal(a.point_b, b.point_b)
+            assert (a.normal is None) == (b.normal is None)
+            assert fast.distance(q) == slow.distance(q)
+            palm += a.shape_a == "palm"
+    assert palm > 0
+
+
+def test_without_the_compiled_loop_the_python_loop_answers(monkeypatch):
+    """``HANDSYM_FASTCALL=0`` (as with no compiler): no compiled loop, and the query's answers
+    are still the per-pair path's."""
+    from handsym.collision import compiled
+
+    monkeypatch.setenv("HANDSYM_FASTCALL", "0")
+    compiled._reset()
+    try:
+        assert compiled.extension() is None
+        hand, obj, Q = _scene("joystick", "right", 3)
+        query = collision.HandObjectQuery(hand, obj, np.eye(4), engine="mujoco")
+        assert query._mj._c is None
+        target = collision.object_collider(obj, np.eye(4))
+        for q in Q[:10]:
+            want = collision.hand_collider(hand, q).closest(target)
+            assert abs(query.distance(q) - want.distance) <= TOL
+    finally:
+        monkeypatch.delenv("HANDSYM_FASTCALL")
+        compiled._reset()
+
+
+def test_a_damaged_compiled_loop_is_compiled_again(fresh_cache, damaged_cache):
+    """A cached loop library cut short (its record intact) is compiled again, and loads."""
+    from handsym import backend
+    from handsym.collision import compiled
+
+    try:
+        backend.find_compiler()
+    except backend.CompileError:
+        pytest.skip("no C compiler")
+    compiled._reset()
+    try:
+        assert compiled.extension() is not None
+        so = next(fresh_cache.glob("nearest-*.so"))
+        other = damaged_cache(so, 300)
+        compiled._reset()
+        assert compiled.extension() is not None
+        assert (other / so.name).stat().st_size == so.stat().st_size
+    finally:
+        compiled._reset()

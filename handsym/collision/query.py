@@ -380,7 +380,7 @@ class HandObjectQuery:
         """The signed distance (mm) of the nearest pair at posture ``q`` (25,) rad (no witness
         points)."""
         if self._mj is not None:
-            return self._mj.nearest(self._q(q), False)[0]
+            return self._mj.distance(self._q(q))
         return self._nearest(q, shape=False)[0]
 
     def closest(self, q) -> Distance:
@@ -713,6 +713,45 @@ class _MuJoCoPath:
         self._kinematics, self._collision = mujoco.mj_kinematics, mujoco.mj_collision
         self._distance = mujoco.mj_geomDistance
         self._set_margin(_MJ_MARGIN)
+        self._c = self._compiled(m, d)
+
+    def _compiled(self, m, d):
+        """The state of the loop in C (:mod:`handsym.collision.compiled`) for this model, or
+        None (no compiler: the Python loop of :meth:`nearest`). Made before any query: from
+        then on the margin lives in it (set ``_c`` to None only before the first query)."""
+        from handsym.collision import compiled
+
+        ext = compiled.extension()
+        if ext is None:
+            return None
+        i32 = lambda x: np.ascontiguousarray(x, dtype=np.int32)  # noqa: E731
+        f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
+        box = None if self._palm_box is None else tuple(f64(b) for b in self._palm_box)
+        static = f64(self._palm_static) if len(self._palm_static) else None
+        levers = None
+        if self._palm_levers is not None:
+            levers = (i32([len(c) for c in self._palm_levers]),
+                      i32([k for c in self._palm_levers for k, _ in c]),
+                      f64([r for c in self._palm_levers for _, r in c]))
+        runs = tuple(i32(x) for x in zip(*[(r.start, r.stop - r.start, v.start)
+                                             for r, v in self._palm_runs])) \
+            if self._palm_runs else (i32([]), i32([]), i32([]))
+        h, o = zip(*self._pairs)
+        state = ext.make(m, d, m._address, d._address, InputError, i32(self._qadr), i32(h),
+                         i32(o), i32(self._code), i32(self._covers), i32(self._bounds_body),
+                         float(self._margin), int(self._palm_ks[0]), float(self._palm_far),
+                         i32(_PALM_JOINTS), box, static, bool(self._few), levers,
+                         i32(self._sites), f64(self._palm_A[:, 3:]), f64(self._palm_low),
+                         f64(self._palm_fixed), runs,
+                         tuple(i32(x) for x in zip(*self._palm_parts)))
+        self._c_nearest = ext.nearest
+        return state
+
+    def distance(self, q) -> float:
+        """The nearest pair's signed distance (mm) at ``q`` (25,) float64 (checked)."""
+        if self._c is not None:
+            return 1000.0 * self._c_nearest(self._c, q, False)
+        return self.nearest(q, False)[0]
 
     def _palm_sites(self, root, mujoco, V, q0):
         """Into the MJCF ``root``: a site at each palm vertex fixed in a moving metacarpal
@@ -935,6 +974,10 @@ class _MuJoCoPath:
         at least 2 mm: a planner's postures come in small steps); when no pair within it is
         nearer than it, it is widened to the best distance found (or doubled) and the new
         pairs asked too."""
+        if self._c is not None:  # the same loop in C
+            best, best_k, *f = self._c_nearest(self._c, q, True)
+            shape, piece = divmod(best_k, self._npieces)
+            return self._answer(best, shape, self._parts[piece], f)
         m, d = self._m, self._d
         if self._q is not None:
             self._q[:] = q
@@ -1016,8 +1059,14 @@ class _MuJoCoPath:
         shape, piece = divmod(best_k, self._npieces)
         if not witness:
             return 1000.0 * best, shape, self._parts[piece]
+        return self._answer(best, shape, self._parts[piece], ft.tolist())
+
+    def _answer(self, best, shape, part, ft):
+        """:meth:`nearest`'s answer with witness points from the best distance (m), the
+        shape index, the part and mj_geomDistance's points ``ft`` (6 floats, m, the model's
+        frame)."""
         # in Python floats: a few numpy calls on 3-vectors cost more; moved back to the world
-        ax, ay, az, bx, by, bz = ft.tolist()
+        ax, ay, az, bx, by, bz = ft
         ox, oy, oz = self._origin_xyz
         gx, gy, gz = bx - ax, by - ay, bz - az
         ax, ay, az, bx, by, bz = ax + ox, ay + oy, az + oz, bx + ox, by + oy, bz + oz
@@ -1026,7 +1075,7 @@ class _MuJoCoPath:
             s = size if best >= 0.0 else -size
             v = np.array((1000.0 * ax, 1000.0 * ay, 1000.0 * az, 1000.0 * bx, 1000.0 * by,
                           1000.0 * bz, gx / s, gy / s, gz / s))
-            return 1000.0 * best, shape, self._parts[piece], v[:3], v[3:6], v[6:]
+            return 1000.0 * best, shape, part, v[:3], v[3:6], v[6:]
         v = np.array((1000.0 * ax, 1000.0 * ay, 1000.0 * az, 1000.0 * bx, 1000.0 * by,
                       1000.0 * bz))
-        return 1000.0 * best, shape, self._parts[piece], v[:3], v[3:], None
+        return 1000.0 * best, shape, part, v[:3], v[3:], None
