@@ -9,8 +9,10 @@ once, ``collision.HandObjectQuery(hand, obj, pose, engine=...)``, ``.closest(q)`
 witness points) / ``.distance(q)`` (the value): with ``engine="coal"`` (coal per body shape)
 and ``engine="mujoco"`` (one MuJoCo model of the body and the object: ``mj_kinematics``,
 ``mj_collision`` of bound geoms for the pairs' lower bounds, ``mj_geomDistance`` of the pairs
-that can be nearest; primitives only), over the same postures and with the ring and small CMC
-held at the grasp's (the palm's bounds are then reused). Target (issue 12): one query ≤ 50 µs.
+that can be nearest; primitives only; the loop between those calls compiled,
+``handsym.collision.compiled``), over the same postures and with the ring and small CMC held at
+the grasp's (the palm's bounds are then reused), and the MuJoCo engine with its loop in Python
+(as without a C compiler) over the same postures. Target (issue 12): one query ≤ 50 µs.
 
 Run: ``python benchmarks/bench_collision.py [N]`` (N postures per object, default 300).
 """
@@ -50,11 +52,19 @@ def run(n: int = 300) -> str:
         held[:, _CMC] = p.q[_CMC]  # the palm's hull moves with these only
         pair = _us(lambda q, h=hand, o=target: collision.hand_collider(h, q).closest(o), Q)
         cells = []
-        for engine in ("coal", "mujoco"):
+        for engine in ("coal", "mujoco", "mujoco-python"):
             try:
-                query = collision.HandObjectQuery(hand, obj, pose=W, engine=engine)
+                query = collision.HandObjectQuery(hand, obj, pose=W, engine=engine[:6]
+                                                  if engine != "coal" else engine)
             except InputError:
-                cells += ["-", "-"]
+                cells += ["-", "-"] if engine != "mujoco-python" else ["-"]
+                continue
+            if engine == "mujoco-python":  # its loop in Python, as where no compiler is
+                query._mj._c = None
+                for q in Q[:20]:
+                    query.closest(q)
+                cells.append(" / ".join(f"{_us(f, Q):.0f}" for f in (query.closest,
+                                                                      query.distance)) + " µs")
                 continue
             for q in Q[:20]:  # warm the caches
                 query.closest(q)
@@ -67,10 +77,11 @@ def run(n: int = 300) -> str:
         f"±10 deg), load average {load} at the start. Per-pair: pose the body (FK included) "
         "+ the closest pair. Prepared: `HandObjectQuery` built once, `.closest(q)` / "
         "`.distance(q)` per posture (FK included); CMC held: the ring and small CMC at the "
-        "grasp's. Target: ≤ 50 µs per query.", "",
+        "grasp's; the loop in Python: the MuJoCo engine without its compiled loop (no C "
+        "compiler). Target: ≤ 50 µs per query.", "",
         "| object | per-pair path | coal: closest / distance | coal, CMC held "
-        "| MuJoCo: closest / distance | MuJoCo, CMC held |",
-        "|---|---|---|---|---|---|", *rows, ""])
+        "| MuJoCo: closest / distance | MuJoCo, CMC held | MuJoCo, the loop in Python |",
+        "|---|---|---|---|---|---|---|", *rows, ""])
 
 
 if __name__ == "__main__":
