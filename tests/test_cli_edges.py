@@ -287,6 +287,23 @@ def test_objects_says_a_file_without_a_decision_has_no_inputs(capsys, tmp_path):
     assert "decision inputs: task, temperature, weight" in capsys.readouterr().out
 
 
+def test_a_decision_of_one_default_grasp_needs_no_encoding(capsys, tmp_path):
+    """A [decision] with only its default grasp (no attribute to encode) loads and plans."""
+    cup = tmp_path / "cup.toml"
+    cup.write_text('name = "cup"\ndensity = 1.0\ntasks = ["move"]\n[[part]]\nname = "cup"\n'
+                   'shape = "cylinder"\nradius = 35.0\nheight = 100.0\n'
+                   'center = [0.0, 0.0, 50.0]\n[decision]\ndefault = "body"\n'
+                   '[grasp.body]\npart = "cup"\naction = "PG"\nmethod = "wrap"\n')
+    assert main(["objects", str(cup)]) == 0
+    out = capsys.readouterr().out
+    assert "grasp body: PG on the cup (wrap)" in out
+    assert "decision inputs: none (the [decision] encodes no attribute" in out
+    from handsym.grasp import load_object
+
+    obj = load_object(cup)
+    assert obj.decision.decide(obj.decision.encode()).grasp == "body"
+
+
 def test_grasp_notes_a_hand_outside_the_planners_range(capsys):
     # planned anyway (a population's tails are), with one line on stderr saying so
     assert main(["grasp", "ball", "--task", "touch", "--hl", "230", "--hb", "70"]) == 0

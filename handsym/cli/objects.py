@@ -30,7 +30,10 @@ def run(args) -> int:
         if args.names:
             for g, s in o.grasps.items():
                 print(f"    grasp {g}: {s.action} on the {s.part} ({s.method})")
+            auto = not o.decision.perceptrons and list(o.grasps) == ["auto"]
             inputs = ", ".join(o.decision.encoding) or (
-                "none (the file gives no [decision]: one grasp type, the planner's)")
+                "none (the file gives no [decision]: one grasp type, the planner's)" if auto
+                else "none (the [decision] encodes no attribute: the same grasp type for "
+                "every task)")
             print(f"    decision inputs: {inputs}")
     return 0

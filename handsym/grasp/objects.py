@@ -379,7 +379,8 @@ def _parse_mesh(r: _Reader, t: dict, prefix: str, center, rot):
 
 
 def _parse_decision(r: _Reader, dec: dict, tasks) -> DecisionNetwork:
-    enc_t = r.get(dec, "encoding", "decision.", "table")
+    # no encoding: no attribute feeds the perceptrons (a file with one grasp, its default)
+    enc_t = r.get(dec, "encoding", "decision.", "table", required=False, default={})
     encoding = {}
     for attr, table in enc_t.items():
         field = f"decision.encoding.{attr}"
