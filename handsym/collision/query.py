@@ -8,7 +8,9 @@ per posture ``mj_kinematics`` places the body, ``mj_collision`` of the capsules 
 that contain the pieces gives lower bounds of the pairs' distances in C, and
 ``mj_geomDistance`` measures only the pairs whose bound is below the best so far, nearest
 bound first, each capped at that best (:class:`_MuJoCoPath`); 20-30 times faster than coal's
-path below. It equals the per-pair path to ~6e-5 mm, shape names included
+path below, 40-60 times with the loop between those calls compiled (``_nearest.c``, by
+:mod:`handsym.collision.compiled`; its Python loop, the same answers to the bit, where no C
+compiler is). It equals the per-pair path to ~6e-5 mm, shape names included
 (``tests/test_collision_query.py``, the palm and the fixed metacarpals nearest too).
 
 ``engine="coal"`` (and every mesh part): the coal collision objects of the body's capsules and
@@ -484,7 +486,11 @@ class _MuJoCoPath:
     takes every vertex, its geom's frame the model's (the model's origin at the palm's
     centre: the world moved, the answers moved back) so that the copy needs no product.
     Witness points are asked only of a pair found nearest (the call repeated): asked of
-    every pair they cost more than the repeats. Metres inside, mm    out."""
+    every pair they cost more than the repeats. Metres inside, mm out.
+
+    The loop of :meth:`nearest` runs in C where it compiles (``_c``, the state
+    :meth:`_compiled` makes: ``_nearest.c`` takes these same arrays and keeps the bounds, the
+    palm's angles and the margin itself); else in Python, step for step the same."""
 
     def __init__(self, hand, obj, W_obj, palm_vertices, target):
         """``palm_vertices(q)``: the palm's hull vertices (k, 3) mm, world, of posture q;
@@ -722,7 +728,7 @@ class _MuJoCoPath:
         from handsym.collision import compiled
 
         ext = compiled.extension()
-        if ext is None:
+        if ext is None or not hasattr(m, "_address"):  # (an older binding: no raw pointer)
             return None
         i32 = lambda x: np.ascontiguousarray(x, dtype=np.int32)  # noqa: E731
         f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
