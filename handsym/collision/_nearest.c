@@ -427,22 +427,13 @@ fail:
   return NULL;
 }
 
-/* set_margin(state, margin): the margin of the bound geoms (after the Python side set it) */
-static PyObject* hs_margin(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {
-  if (nargs != 1) { PyErr_SetString(PyExc_TypeError, "margin(state)"); return NULL; }
-  hs_state* s = (hs_state*) PyCapsule_GetPointer(args[0], "handsym_nearest");
-  if (!s) return NULL;
-  return PyFloat_FromDouble(s->margin);
-}
-
 static PyMethodDef hs_methods[] = {
     {"make", (PyCFunction) hs_make, METH_VARARGS, "the query's state"},
     {"nearest", (PyCFunction) (void (*)(void)) hs_nearest, METH_FASTCALL,
      "nearest(state, q, witness)"},
-    {"margin", (PyCFunction) (void (*)(void)) hs_margin, METH_FASTCALL, "margin(state)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef hs_module = {PyModuleDef_HEAD_INIT, "handsym_nearest", NULL, -1,
-                                       hs_methods};
+                                       hs_methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit_handsym_nearest(void) { return PyModule_Create(&hs_module); }
