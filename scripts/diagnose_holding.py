@@ -1,14 +1,14 @@
-"""Why a plan does or does not hold in MuJoCo (issue 13's diagnosis), per plan at HL 190:
-the plan's contacts (the palm's included) against the contacts MuJoCo finds at t = 0 and after
+"""Why a plan does or does not hold in MuJoCo (issue 13's diagnosis), per plan (HL/HB 190/90
+unless given): the plan's contacts (the palm's included) against the contacts MuJoCo finds at t = 0 and after
 the fingers closed (their depth and normal force), the squeeze, the joints' tracking error
 (the posture the servos hold against the plan's) and the drift under every load.
 
-    .venv/bin/python scripts/diagnose_holding.py [object:task ...]
+    .venv/bin/python scripts/diagnose_holding.py [--hl MM] [--hb MM] [object:task ...]
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 
 import mujoco
 import numpy as np
@@ -83,11 +83,11 @@ def diagnose(p) -> None:
 
 def main(cases, hl=190.0, hb=90.0):
     for case in cases:
-        o, t = case.split(":")
+        o, _, t = case.partition(":")
         print(f"=== {o} {t} (HL {hl:g}, HB {hb:g})")
         try:
             p = plan(Hand(hl, hb), o, t, verify=False)
-        except GraspError as exc:
+        except (GraspError, ValueError) as exc:
             print("  refused:", str(exc).splitlines()[0][:100])
             continue
         print(f"  {p.action} on the {p.part}")
@@ -95,4 +95,9 @@ def main(cases, hl=190.0, hb=90.0):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or CASES)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("cases", nargs="*", metavar="object:task", default=CASES)
+    ap.add_argument("--hl", type=float, default=190.0, help="hand length (mm)")
+    ap.add_argument("--hb", type=float, default=90.0, help="hand breadth (mm)")
+    a = ap.parse_args()
+    main(a.cases, a.hl, a.hb)
