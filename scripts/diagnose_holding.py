@@ -1,7 +1,7 @@
 """Why a plan does or does not hold in MuJoCo (issue 13's diagnosis), per plan (HL/HB 190/90
 unless given): the plan's contacts (the palm's included) against the contacts MuJoCo finds at
-t = 0 and after the fingers closed (their depth and normal force), the squeeze, the joints' tracking error
-(the posture the servos hold against the plan's) and the drift under every load.
+t = 0 and after the fingers closed (their depth and normal force), the squeeze, the joints'
+tracking error (the posture the servos hold against the plan's) and the drift under every load.
 
     .venv/bin/python scripts/diagnose_holding.py [--hl MM] [--hb MM] [object:task ...]
 """
