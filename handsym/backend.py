@@ -59,7 +59,7 @@ from handsym.errors import HandsymError
 
 __all__ = ["WRAPPER_VERSION", "DEFAULT_CFLAGS", "PARALLEL_MIN", "CompileError", "cache_dir",
            "num_threads", "Compiler", "find_compiler", "module_source", "cache_key", "c_source",
-           "batch_size", "CompiledFunction", "CompiledModule", "load", "prune"]
+           "batch_size", "CompiledFunction", "CompiledModule", "load", "prune", "build_extension"]
 
 DEFAULT_CFLAGS = "-O2"
 #: Added after the flags for the derivation's structure-of-arrays kernels (their own object
@@ -194,6 +194,28 @@ def _compile(module: str, compiler: Compiler, key: str, directory: Path,
     progress(f"handsym: compiled the generated '{module}' functions ({len(functions)}) with "
              f"{compiler.description} in {time.perf_counter() - t0:.1f} s "
              f"(cached in {directory})")
+
+
+def build_extension(directory: Path, module: str, key: str, source: str, compiler: Compiler,
+                    includes, what: str, link=()) -> None:
+    """Compile the C ``source`` of a CPython extension into ``<module>-<key>.so`` in
+    ``directory`` and write its ``.json`` (``so_bytes``: what :func:`.backend_cache.load_or_build`
+    checks), the library first, the record last. ``link``: libraries and linker flags after
+    the output. Raises :class:`CompileError` naming ``what`` with the compiler's last lines."""
+    so, meta = directory / f"{module}-{key}.so", directory / f"{module}-{key}.json"
+    with tempfile.TemporaryDirectory(dir=directory, prefix=f".build-{module}-") as tmp:
+        c_file, so_tmp = Path(tmp, f"handsym_{module}.c"), Path(tmp, "ext.so")
+        c_file.write_text(source)
+        cmd = [*compiler.command, *compiler.flags, "-fPIC", "-shared",
+               *(f"-I{d}" for d in includes), str(c_file), "-o", str(so_tmp), *link]
+        run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        if run.returncode != 0:
+            tail = "\n".join(run.stderr.strip().splitlines()[-3:])
+            raise CompileError(f"compiling {what} failed: {tail}")
+        meta_tmp = Path(tmp, "meta.json")
+        meta_tmp.write_text(json.dumps({"key": key, "so_bytes": so_tmp.stat().st_size}))
+        os.replace(so_tmp, so)  # library first, metadata last (a reader finds a whole .so)
+        os.replace(meta_tmp, meta)
 
 
 def _run(cmd: list[str], module: str) -> subprocess.CompletedProcess:

@@ -31,7 +31,6 @@ import platform
 import subprocess
 import sys
 import sysconfig
-import tempfile
 import threading
 from pathlib import Path
 
@@ -209,20 +208,8 @@ def _includes() -> list[str]:
 
 
 def _build(directory: Path, key: str, compiler: _backend.Compiler, includes) -> None:
-    so, meta = directory / f"{_MODULE}-{key}.so", directory / f"{_MODULE}-{key}.json"
-    with tempfile.TemporaryDirectory(dir=directory, prefix=f".build-{_MODULE}-") as tmp:
-        c_file, so_tmp = Path(tmp, "handsym_fastcall.c"), Path(tmp, "ext.so")
-        c_file.write_text(_SOURCE)
-        cmd = [*compiler.command, *compiler.flags, "-fPIC", "-shared",
-               *(f"-I{d}" for d in includes), str(c_file), "-o", str(so_tmp)]
-        run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        if run.returncode != 0:
-            tail = "\n".join(run.stderr.strip().splitlines()[-3:])
-            raise _backend.CompileError(f"compiling the fast entries failed: {tail}")
-        meta_tmp = Path(tmp, "meta.json")
-        meta_tmp.write_text(json.dumps({"key": key, "so_bytes": so_tmp.stat().st_size}))
-        os.replace(so_tmp, so)  # library first, metadata last (as the backend does)
-        os.replace(meta_tmp, meta)
+    _backend.build_extension(directory, _MODULE, key, _SOURCE, compiler, includes,
+                             "the fast entries")
 
 
 def _load_extension():

@@ -274,11 +274,17 @@ def test_grasp_says_which_figures_it_did_not_write(capsys, tmp_path, monkeypatch
                    f"no figure written to {fig} (--plot): there is no grasp to draw"]
 
 
-def test_objects_says_a_file_without_a_decision_has_no_inputs(capsys, tmp_path):
+def _cup(tmp_path, more: str = ""):
+    """A cup's object file of geometry and tasks only, and ``more`` after them."""
     cup = tmp_path / "cup.toml"
     cup.write_text('name = "cup"\ndensity = 1.0\ntasks = ["move"]\n[[part]]\nname = "cup"\n'
                    'shape = "cylinder"\nradius = 35.0\nheight = 100.0\n'
-                   'center = [0.0, 0.0, 50.0]\n')
+                   'center = [0.0, 0.0, 50.0]\n' + more)
+    return cup
+
+
+def test_objects_says_a_file_without_a_decision_has_no_inputs(capsys, tmp_path):
+    cup = _cup(tmp_path)
     assert main(["objects", str(cup)]) == 0
     out = capsys.readouterr().out
     assert "grasp auto: PG on the cup (wrap)" in out
@@ -289,11 +295,8 @@ def test_objects_says_a_file_without_a_decision_has_no_inputs(capsys, tmp_path):
 
 def test_a_decision_of_one_default_grasp_needs_no_encoding(capsys, tmp_path):
     """A [decision] with only its default grasp (no attribute to encode) loads and plans."""
-    cup = tmp_path / "cup.toml"
-    cup.write_text('name = "cup"\ndensity = 1.0\ntasks = ["move"]\n[[part]]\nname = "cup"\n'
-                   'shape = "cylinder"\nradius = 35.0\nheight = 100.0\n'
-                   'center = [0.0, 0.0, 50.0]\n[decision]\ndefault = "body"\n'
-                   '[grasp.body]\npart = "cup"\naction = "PG"\nmethod = "wrap"\n')
+    cup = _cup(tmp_path, '[decision]\ndefault = "body"\n'
+               '[grasp.body]\npart = "cup"\naction = "PG"\nmethod = "wrap"\n')
     assert main(["objects", str(cup)]) == 0
     out = capsys.readouterr().out
     assert "grasp body: PG on the cup (wrap)" in out

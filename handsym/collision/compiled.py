@@ -20,13 +20,11 @@ from __future__ import annotations
 import hashlib
 import importlib.machinery
 import importlib.util
-import json
 import os
 import platform
 import subprocess
 import sys
 import sysconfig
-import tempfile
 import threading
 from importlib import resources
 from pathlib import Path
@@ -73,23 +71,11 @@ def _key(source: str, compiler: _backend.Compiler, version: str, include: str, l
 
 def _build(directory: Path, key: str, source: str, compiler: _backend.Compiler,
            includes: list[str], lib: Path) -> None:
-    so, meta = directory / f"{_MODULE}-{key}.so", directory / f"{_MODULE}-{key}.json"
-    with tempfile.TemporaryDirectory(dir=directory, prefix=f".build-{_MODULE}-") as tmp:
-        c_file, so_tmp = Path(tmp, "handsym_nearest.c"), Path(tmp, "ext.so")
-        c_file.write_text(source)
-        # the wheel's library by its path, found again at run time by its folder (the
-        # process has it loaded already, by the same name: one MuJoCo)
-        cmd = [*compiler.command, *compiler.flags, "-fPIC", "-shared",
-               *(f"-I{d}" for d in includes), str(c_file), "-o", str(so_tmp), str(lib),
-               f"-Wl,-rpath,{lib.parent}"]
-        run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        if run.returncode != 0:
-            tail = "\n".join(run.stderr.strip().splitlines()[-3:])
-            raise _backend.CompileError(f"compiling the distance query's loop failed: {tail}")
-        meta_tmp = Path(tmp, "meta.json")
-        meta_tmp.write_text(json.dumps({"key": key, "so_bytes": so_tmp.stat().st_size}))
-        os.replace(so_tmp, so)  # library first, metadata last (as the backend does)
-        os.replace(meta_tmp, meta)
+    # the wheel's library by its path, found again at run time by its folder (the process
+    # has it loaded already, by the same name: one MuJoCo)
+    _backend.build_extension(directory, _MODULE, key, source, compiler, includes,
+                             "the distance query's loop",
+                             link=(str(lib), f"-Wl,-rpath,{lib.parent}"))
 
 
 def _open(so: Path, info: dict):
