@@ -278,15 +278,36 @@ def verify(plan, verdict_only: bool = True):
     return replace(plan, physics=rollout, explanation=plan.explanation + "\n" + line)
 
 
-def prefer_holding(plan, alternatives=()):
+def prefer_holding(plan, alternatives=(), variants=(), label: str = ""):
     """The planner's last step: ``plan`` verified (:func:`verify`); if the physics check ran and
-    the object dropped, the ``alternatives`` (plans of the object's other grasps, or a callable
-    giving them, made only then) ranked by :func:`score` (quality) and verified in that order:
-    the first that holds is returned, its explanation naming the grasp it replaced; else
-    ``plan`` with its verdict and a line naming what was tried."""
+    the object dropped, first its ``variants`` (``(label, plan)`` pairs: the same grasp made
+    the other ways its options list, e.g. a wrap at its file's other obliquities; a str in
+    place of the plan says why that one could not be made), verified in their order, then the
+    ``alternatives`` (plans of the object's other grasps) ranked by :func:`score` (quality)
+    and verified in that order; each may be a callable giving them, called only then. The
+    first that holds is returned, its explanation naming the variant or the grasp it
+    replaced; else ``plan`` with its verdict and a line naming what was tried. ``label``: how
+    ``plan`` itself was made, when it has variants (e.g. "oblique_deg = 30°")."""
     first = verify(plan)
     if first.physics is None or first.physics.held:
         return first
+    made = []
+    for alt_label, alt in (variants() if callable(variants) else variants):
+        if isinstance(alt, str):
+            made.append(f"{alt_label}: {alt}")
+            continue
+        v = verify(alt)
+        made.append(f"{alt_label}: {_how(v)}")
+        if v.verified:
+            w = first.physics.worst
+            return replace(v, explanation=v.explanation + f"\nvariant: the grasp '{plan.grasp}'"
+                           + (f" made with {label}" if label else " as first made")
+                           + f" drops the object in MuJoCo (worst drift {w.drift_mm:.1f} mm, "
+                           f"{w.drift_deg:.1f}° under '{w.name}'); made with {alt_label} it "
+                           "holds")
+    if made:
+        first = replace(first, explanation=first.explanation + f"\nvariant: no other way of "
+                        f"making '{plan.grasp}' holds either: " + "; ".join(made))
     others = list(alternatives() if callable(alternatives) else alternatives)
     if not others:
         return first
@@ -294,14 +315,17 @@ def prefer_holding(plan, alternatives=()):
     tried = []
     for alt in ranked:
         v = verify(alt)
-        how = {True: "held", False: "dropped", None: "not checked"}[v.verified]
-        tried.append(f"{alt.grasp} (score {score(alt):.4f}: {how})")
+        tried.append(f"{alt.grasp} (score {score(alt):.4f}: {_how(v)})")
         if v.verified:
             return replace(v, explanation=v.explanation + f"\nranking: the decision's grasp "
                            f"'{plan.grasp}' drops the object in MuJoCo; of its alternatives "
                            f"ranked by quality, '{alt.grasp}' holds")
     return replace(first, explanation=first.explanation + "\nranking: no alternative grasp "
                    "holds either: " + "; ".join(tried))
+
+
+def _how(verified_plan) -> str:
+    return {True: "held", False: "dropped", None: "not checked"}[verified_plan.verified]
 
 
 def report(plan, rollout_figure=None) -> tuple[str, dict]:

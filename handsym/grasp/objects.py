@@ -23,8 +23,10 @@ from types import MappingProxyType
 
 import numpy as np
 
+from handsym.errors import InputError
 from handsym.grasp.decision import ACTIVATIONS, ATTRIBUTES, DecisionNetwork, Perceptron
 from handsym.grasp.methods import METHODS
+from handsym.grasp.methods.wrap import OBLIQUE_EXPECTED, obliquities
 from handsym.grasp.object_types import (
     SUPPORT_KINDS,
     GraspObject,
@@ -475,8 +477,14 @@ def _parse_grasp(r: _Reader, g: str, t: dict, parts) -> GraspSpec:
             raise r.err(prefix + "fingers", f"finger names ({', '.join(FINGER_NAMES)})", bad)
     opts = {}
     for k in ("alpha_deg", "beta_deg", "standoff", "palm_distance", "depth", "inset",
-              "oblique_deg", "thumb_across_deg"):
+              "thumb_across_deg"):
         if k in t:
             opts[k] = r.get(t, k, prefix, "number")
+    if "oblique_deg" in t:  # one angle, or several for the physics gate to try in turn
+        try:
+            angles = obliquities(t["oblique_deg"])
+        except InputError:
+            raise r.err(prefix + "oblique_deg", OBLIQUE_EXPECTED, t["oblique_deg"]) from None
+        opts["oblique_deg"] = angles if isinstance(t["oblique_deg"], list) else angles[0]
     return GraspSpec(g, part, actions["action"], method, at, along, fingers,
                      actions["heavy_action"], heavy_method, MappingProxyType(opts))

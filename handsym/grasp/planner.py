@@ -71,6 +71,9 @@ class Plan:
     hand: object = field(default=None, repr=False, compare=False)
     #: the physics check's :class:`.physics.Rollout` (``plan(..., verify=True)``), else None
     physics: object = field(default=None, repr=False, compare=False)
+    #: how the grasp was made when its options list several ways (a wrap's obliquities:
+    #: "oblique_deg = 20°"), else ""
+    variant: str = ""
 
     @property
     def verified(self) -> bool | None:
@@ -204,7 +207,7 @@ def _translate(T, t):
 
 
 def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool = True,
-         verify: bool = True, _grasp: str | None = None,
+         verify: bool = True, _grasp: str | None = None, _variant: int | None = None,
          **attributes) -> Plan:
     """Plan the grasp of ``obj`` (a :class:`GraspObject` or a library name) for ``task``.
 
@@ -229,6 +232,10 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     chosen grasp drops the object, the object's other grasps of the same kind are planned,
     ranked by quality (:func:`.assess.score`) and gated in that order; the first that holds is
     the plan (the explanation names the grasps tried), else the chosen grasp with its verdict.
+    A grasp whose options list several ways of making it (a wrap's ``oblique_deg`` as a list
+    of angles, :func:`.methods.wrap.variants`) is planned the first way; only when that drops
+    the object are the others made, in the file's order and before the other grasps, the first
+    that holds being the plan (its explanation names it).
 
     """
     if not isinstance(hand, Hand):
@@ -292,6 +299,16 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
 
     use_heavy = heavy and spec.heavy_action is not None
     method = METHODS[spec.heavy_method if use_heavy and spec.heavy_method else spec.method]
+    # the ways of making this grasp that its options list (a wrap's obliquities), in order:
+    # the first is planned; the physics gate makes the next only when it drops the object
+    variants = method.variants(spec) if method.variants is not None else (("", spec),)
+    k = _variant or 0
+    label, spec = variants[k]
+    if len(variants) > 1:
+        steps.append(f"variant: {label} ({k + 1} of the grasp's {len(variants)}: "
+                     + ", ".join(v[0] for v in variants)
+                     + ("; the others are made only if this one drops the object in MuJoCo)"
+                        if k == 0 else ")"))
     hands = [hand]
     specs = [spec]
     if n_hands == 1 and hand.side == "left" and method.mirrors_site \
@@ -398,7 +415,8 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
                   first.world_T_wrist if reachable else None, first.q if reachable else None,
                   first.contacts if reachable else (), "\n".join(steps),
                   world_grasps if reachable else (), correction, com_T_wrist, stab,
-                  checks=tuple(checks), grasp_object=obj, hand=hand)
+                  checks=tuple(checks), grasp_object=obj, hand=hand,
+                  variant=label if len(variants) > 1 else "")
     if verify and reachable:
         from handsym.grasp import assess
 
@@ -413,7 +431,20 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
                 except GraspError:
                     continue
 
-        return assess.prefer_holding(result, alternatives)
+        def other_variants():
+            # the grasp made the file's other ways (only when the first drops the object)
+            for k2, (label2, _) in enumerate(variants):
+                if k2 == k:
+                    continue
+                try:
+                    yield label2, plan(hand, obj, task, place_wrist=place_wrist, verify=False,
+                                       _grasp=g, _variant=k2, **attributes)
+                except GraspError as exc:
+                    yield label2, f"refused ({exc.reason}): {str(exc).splitlines()[0]}"
+
+        return assess.prefer_holding(result, alternatives,
+                                     variants=other_variants if _variant is None else (),
+                                     label=label)
     return result
 
 

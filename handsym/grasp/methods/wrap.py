@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+from types import MappingProxyType
+
 import numpy as np
 
 from handsym.body import PADS
+from handsym.errors import InputError
 from handsym.grasp.methods.base import GraspMethod
 from handsym.grasp.synthesis.body import (
     CONTACT_CONE_DEG,
@@ -25,11 +30,54 @@ from handsym.grasp.synthesis.types import GraspError, HandGrasp
 from handsym.hand import Hand
 from handsym.model import FINGER_NAMES, FINGERS, JOINT_NAMES
 
-__all__ = ["wrap", "METHOD"]
+__all__ = ["wrap", "obliquities", "variants", "OBLIQUE_MAX_DEG", "METHOD"]
 
 
 #: mm: how far above the support a grasp that went through it is moved before closing again
 SUPPORT_MARGIN = 3.0
+
+#: deg: an obliquity (``oblique_deg``) lies in [0, this): 0 is square to the palm; at 90° the
+#: part would lie along the fingers, and a negative angle turns the fingers toward the small
+#: finger's side, which is not Napier's grip
+OBLIQUE_MAX_DEG = 90.0
+
+#: what ``oblique_deg`` must be (the error messages')
+OBLIQUE_EXPECTED = (f"a number of degrees in [0, {OBLIQUE_MAX_DEG:g}) or a non-empty list of "
+                    "them without repeats (tried in order: the first is planned, the next only "
+                    "when the physics check drops the object)")
+
+
+def obliquities(value) -> tuple[float, ...]:
+    """The obliquities (deg) of a wrap's option ``oblique_deg``, in order: a number gives one,
+    a list (or tuple) several, tried in turn by the planner's physics gate
+    (:func:`variants`). Raises :class:`~handsym.errors.InputError` naming ``oblique_deg`` for
+    anything else (a string, a boolean, NaN, an empty list, a repeat, an angle outside
+    [0, :data:`OBLIQUE_MAX_DEG`))."""
+    many = isinstance(value, (list, tuple))
+    vals = list(value) if many else [value]
+    if not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                           and math.isfinite(v) and 0.0 <= v < OBLIQUE_MAX_DEG for v in vals) \
+            or len(set(vals)) != len(vals):
+        raise InputError(f"oblique_deg: expected {OBLIQUE_EXPECTED}, got {value!r}")
+    return tuple(float(v) for v in vals)
+
+
+def variants(spec) -> tuple[tuple[str, object], ...]:
+    """The wrap of ``spec`` at each of its obliquities (``oblique_deg``, :func:`obliquities`),
+    in order: ``(label, spec)`` pairs, each spec with one number. The obliquity of Napier's
+    power grip is not one number (the part lies obliquely across the palm, J Bone Joint Surg
+    38B:902-913, 1956), and no one angle holds the mug in MuJoCo at the three hand sizes
+    (docs/holding.md): a file may list several, the planner makes the first and the next only
+    when the physics check drops the object (:func:`handsym.grasp.assess.prefer_holding`)."""
+    try:
+        angles = obliquities(spec.options.get("oblique_deg", 0.0))
+    except InputError as exc:
+        raise InputError(f"grasp {spec.name!r}: {exc}") from None
+    if len(angles) == 1:
+        return ((f"oblique_deg = {angles[0]:g}°", spec),)
+    return tuple((f"oblique_deg = {a:g}°",
+                  replace(spec, options=MappingProxyType({**spec.options, "oblique_deg": a})))
+                 for a in angles)
 
 
 def _fanned(hand, spread: float) -> np.ndarray:
@@ -189,11 +237,13 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     With the grasp's option ``oblique_deg`` (deg, default 0) the hand is turned by that angle
     about the palm's normal, the fingers toward the thumb's side, so that the part lies
     obliquely across the palm (Napier's power grip, J Bone Joint Surg 38B:902-913, 1956), and
-    the thumb wraps round the part's far side against the fingers (:func:`_thumb`).
+    the thumb wraps round the part's far side against the fingers (:func:`_thumb`). Given a
+    list of angles the wrap is made at the first; the planner makes the others
+    (:func:`variants`).
     """
     N = part.shape.normal(*spec.at)
     R = rotation(-palm_normal(N), spec.fingers_along)  # the palm (-z) along N_H
-    oblique = np.radians(spec.options.get("oblique_deg", 0.0))
+    oblique = np.radians(obliquities(spec.options.get("oblique_deg", 0.0))[0])
     opposed = bool(oblique)
     if oblique:
         # Napier's power grip: the part lies obliquely across the palm, from the hypothenar
@@ -289,4 +339,5 @@ def wrap(hand: Hand, obj, spec, part, fingers, side="right") -> HandGrasp:
     return hg
 
 
-METHOD = GraspMethod("wrap", wrap, fingertip_targets=False, mirrors_site=True)
+METHOD = GraspMethod("wrap", wrap, fingertip_targets=False, mirrors_site=True,
+                     variants=variants)
