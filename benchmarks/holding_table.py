@@ -4,6 +4,13 @@ task's own load; else all seven), most loaded joint and its torque, plus the CPU
 quality + statics and of the physics check per plan (the machine is shared: CPU time of this
 process, ``time.process_time``).
 
+A plan that drops the object and whose grasp lists several ways of making it (``Plan.variant``:
+a wrap's obliquities) is planned again with the planner's physics gate (``plan(...,
+verify=True)``: the grasp's other ways in the file's order, then the object's other grasps);
+when the gate's plan holds the row is that plan's, its "held" cell naming the gate's pick and
+its physics time including the gate's planning. (Other drops are not re-planned: the gate's
+other grasps are the decision's alternatives, not this table's cases.)
+
     .venv/bin/python benchmarks/holding_table.py [--markdown] [--object NAME ...] [--size HL/HB ...]
 """
 
@@ -41,6 +48,13 @@ def rows(objects=None, sizes=SIZES):
                 t1 = time.process_time()
                 touch = assess.touches(p)
                 r = None if touch else simulate(p)
+                gated = ""
+                if r is not None and not r.held and p.variant:
+                    g = plan(hand, obj, task)  # the planner's own answer: its physics gate
+                    if g.verified:  # held: every run went (the gate stops only at a drop)
+                        gated = g.variant if g.grasp == p.grasp else f"grasp '{g.grasp}'"
+                        p, r = g, g.physics
+                        q, s = assess.quality(p), assess.statics(p)
                 t2 = time.process_time()
                 if touch:  # a touch holds nothing: no physics check (assess.TOUCH)
                     yield dict(hand=f"{hl:g}/{hb:g}", object=name, task=task, action=p.action,
@@ -55,7 +69,8 @@ def rows(objects=None, sizes=SIZES):
                            joint=s.most_loaded[1] if s.most_loaded else "-",
                            tau=s.most_loaded[2] if s.most_loaded else float("nan"),
                            pen=r.penetration_mm, ms_qs=(t1 - t0) * 1e3, s_phys=t2 - t1,
-                           held_dirs=sum(x.held for x in r.runs), decisive=len(r.decisive))
+                           held_dirs=sum(x.held for x in r.runs), decisive=len(r.decisive),
+                           gated=gated)
 
 
 def main():
@@ -83,7 +98,8 @@ def main():
         else:
             cells = (r["hand"], r["object"], r["task"], r["action"], "yes" if r["fc"] else "no",
                      f"{r['eps']:.4f}", "ok" if r["statics"] else "infeasible",
-                     "yes" if r["held"] else "no",
+                     ("yes" if r["held"] else "no")
+                     + (f" (the gate's: {r['gated']})" if r["gated"] else ""),
                      f"{r['held_dirs']}/7" + (" (task decides)" if r["decisive"] == 1 else ""),
                      f"{r['drift_mm']:.0f} mm {r['drift_deg']:.0f}° ({r['worst']})",
                      r["joint"], f"{r['tau']:.0f}", f"{r['pen']:.1f} mm",

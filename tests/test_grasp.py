@@ -256,6 +256,15 @@ BAD = {
                "elementary action"),
     "vector": (GOOD.replace("[1.0, 0.0, 0.0]", "[1.0, 0.0]"), "grasp.side.fingers_along",
                "3-vector"),
+    # a wrap's obliquity: one angle in [0, 90) deg, or a list of them for the physics gate
+    "oblique text": (GOOD + 'oblique_deg = "steep"\n', "grasp.side.oblique_deg",
+                     "a number of degrees in [0, 90)"),
+    "oblique empty": (GOOD + "oblique_deg = []\n", "grasp.side.oblique_deg", "non-empty list"),
+    "oblique repeat": (GOOD + "oblique_deg = [30.0, 30]\n", "grasp.side.oblique_deg",
+                       "without repeats"),
+    "oblique range": (GOOD + "oblique_deg = [30.0, 90.0]\n", "grasp.side.oblique_deg",
+                      "in [0, 90)"),
+    "oblique negative": (GOOD + "oblique_deg = -10.0\n", "grasp.side.oblique_deg", "in [0, 90)"),
 }
 
 
@@ -273,6 +282,32 @@ def test_malformed_object_files(kind, tmp_path):
 def test_good_file_parses():
     cup = parse_object(GOOD, "cup.toml")
     assert cup.name == "cup" and cup.decision.grasp_types == ("side",)
+
+
+def test_a_wraps_obliquity_is_one_angle_or_several():
+    """``oblique_deg``: a number, or a list tried in order by the physics gate (the mug's
+    30, 20); a bad value in a spec made in Python is an InputError naming the grasp and the
+    option, raised by the planner before any hand is posed."""
+    from dataclasses import replace
+    from types import MappingProxyType
+
+    from handsym.errors import InputError
+    from handsym.grasp.methods.wrap import variants
+
+    one = parse_object(GOOD + "oblique_deg = 30\n", "cup.toml").grasps["side"]
+    assert one.options["oblique_deg"] == 30.0 and len(variants(one)) == 1
+    cup = parse_object(GOOD + "oblique_deg = [30, 20.0]\n", "cup.toml")
+    spec = cup.grasps["side"]
+    assert spec.options["oblique_deg"] == (30.0, 20.0)
+    assert [(label, s.options["oblique_deg"]) for label, s in variants(spec)] == [
+        ("oblique_deg = 30°", 30.0), ("oblique_deg = 20°", 20.0)]
+    assert load_object("mug").grasps["side"].options["oblique_deg"] == (30.0, 20.0)
+    for bad in ([30.0, "20"], float("nan"), True, (), 95.0):
+        odd = replace(cup, grasps=MappingProxyType({"side": replace(
+            spec, options=MappingProxyType({"oblique_deg": bad}))}))
+        with pytest.raises(InputError, match=r"grasp 'side': oblique_deg: expected a number "
+                                             r"of degrees in \[0, 90\)"):
+            plan(HAND, odd, "drink", verify=False)
 
 
 @pytest.mark.parametrize("support, center, through", [

@@ -47,13 +47,8 @@ NOT_HELD = {
     # the mug's body below the handle or under its lower arc, which no pad reaches
     (190.0, "mug", "drink"): "dropped under the task's load: 82 mm, 100 deg (one finger "
                              "through the handle)",
-    # the mug moved (heavy: its oblique power grasp, the thumb round the far side; held at
-    # HL 165 and 190): the 643 g mug turns in the largest hand under -x and -y
-    # (the hand carrying its own weight, mjscene.HAND_GRAVCOMP: -y 5.7 mm 8.3 deg, -x 4.7 mm
-    # 5.0 deg; obliquities of 20-27 deg and the grasp point 5 mm higher hold it at 215 at 20,
-    # 22 deg and +5 mm, but each loses HL 165 or 190: docs/holding.md)
-    (215.0, "mug", "move"): "turned under -y and -x: 5.7 mm 8.3 deg, 4.7 mm 5.0 deg (5 of 7 "
-                            "held)",
+    # the mug moved at HL 215: held since the planner's gate makes it at the file's second
+    # obliquity when the first drops it (GATED)
     # planned since reach's second pass (the fingers curled onto the ball, the thumb's
     # fingertip pulp by IK; the mug's thumb the same way; the hook with fewer fingers through
     # the handle when those that fit cannot pass): not held yet
@@ -68,6 +63,18 @@ NOT_HELD = {
     # the key's lateral pinch: held at HL 190 and 215 since the hand carries its own weight
     # (mjscene.HAND_GRAVCOMP: the thumb's 71 g no longer sag onto the 16 g key while the
     # fingers close) and the pinch's contacts are where the digits' axes cross
+}
+
+#: what the planner's physics gate makes another way because the first way drops the object:
+#: the way that holds (``Plan.variant``) and the first's measured drift. Strict: the first must
+#: still drop and the named way hold (benchmarks/holding_table.py, docs/holding.md)
+GATED = {
+    # the mug moved (heavy: its oblique power grasp, the thumb round the far side) at 30° turns
+    # in the largest hand under -y and -x (the hand carrying its own weight,
+    # mjscene.HAND_GRAVCOMP); 20° holds it (-y 2.7 mm 2.2 deg) but loses HL 165 (no closure,
+    # -x 10 mm 15 deg), so mug.toml lists 30, 20 and the gate picks (docs/holding.md)
+    (215.0, "mug", "move"): ("oblique_deg = 20°", "30°: turned under -y and -x, 5.7 mm 8.3 "
+                             "deg, 4.7 mm 5.0 deg (5 of 7 held)"),
 }
 
 
@@ -161,6 +168,16 @@ def _held_cases(sizes):
 
 @pytest.mark.parametrize("hl, hb, obj, task", list(_held_cases(SIZES)))
 def test_plans_hold_in_mujoco(planned, hl, hb, obj, task):
+    if (hl, obj, task) in GATED:  # the planner's own answer, its physics gate's pick
+        from handsym import Hand
+        from handsym.grasp import plan
+
+        way, _ = GATED[hl, obj, task]
+        p = plan(Hand(hl, hb), obj, task)
+        assert p.verified and p.variant == way, p.explanation
+        assert p.explanation.splitlines()[-1].startswith(f"variant: the grasp '{p.grasp}' made "
+                                                         "with "), p.explanation
+        return
     r = simulate(cached_plan(planned, hl, hb, obj, task), verdict_only=True)
     assert r.held, str(r)
 
@@ -191,3 +208,61 @@ def test_the_planner_prefers_a_grasp_that_holds(planned):
     assert kept.explanation.splitlines()[-1].startswith("ranking: no alternative grasp holds")
     assert prefer_holding(holds, lambda: pytest.fail("alternatives made for a plan that holds"))
 
+
+
+def test_the_gate_makes_the_files_other_obliquities_only_when_the_first_drops(monkeypatch):
+    """The mug's move (oblique_deg = [30, 20]) with a stand-in physics check (no MuJoCo: the
+    verdict the test sets per obliquity): held at 30°, the 20° wrap is never made; dropped at
+    30°, it is made next and returned, its explanation naming both (the real check at HL 215:
+    test_plans_hold_in_mujoco, GATED)."""
+    from types import SimpleNamespace
+
+    from handsym import Hand
+    from handsym.grasp import assess, plan, planner
+
+    made, gated, grasps = [], [], {}
+    find = planner.find_grasp
+
+    def spy(hand, obj, spec, *args, **kwargs):
+        # each wrap made once (the same hand, mug and angle give the same grasp each time)
+        made.append(spec.options["oblique_deg"])
+        if made[-1] not in grasps:
+            grasps[made[-1]] = find(hand, obj, spec, *args, **kwargs)
+        return grasps[made[-1]]
+
+    def gate(drops):
+        def check(p, **options):
+            gated.append(p.variant)
+            run = SimpleNamespace(held=p.variant not in drops, drift_mm=0.0 if p.variant not in
+                                  drops else 9.0, drift_deg=1.0, name="-y")
+            return SimpleNamespace(held=run.held, runs=(run,), worst=run), ""
+        return check
+
+    monkeypatch.setattr(planner, "find_grasp", spy)
+    hand = Hand(190.0, 90.0)
+    monkeypatch.setattr(assess, "gate", gate(drops=()))
+    p = plan(hand, "mug", "move")
+    assert (made, gated, p.variant, p.verified) == ([30.0], ["oblique_deg = 30°"],
+                                                   "oblique_deg = 30°", True)
+    made.clear(), gated.clear()
+    monkeypatch.setattr(assess, "gate", gate(drops=("oblique_deg = 30°",)))
+    p = plan(hand, "mug", "move")
+    assert (made, gated, p.variant, p.verified) == ([30.0, 20.0], ["oblique_deg = 30°",
+                                                    "oblique_deg = 20°"], "oblique_deg = 20°",
+                                                   True)
+    assert "variant: oblique_deg = 20° (2 of the grasp's 2" in p.explanation
+    assert p.explanation.splitlines()[-1] == (
+        "variant: the grasp 'side' made with oblique_deg = 30° drops the object in MuJoCo "
+        "(worst drift 9.0 mm, 1.0° under '-y'); made with oblique_deg = 20° it holds")
+    # every way drops: the first plan with its verdict and what was tried (a way that could
+    # not be made is said so)
+    made.clear()
+    monkeypatch.setattr(assess, "gate", gate(drops=("oblique_deg = 30°", "oblique_deg = 20°")))
+    kept = plan(hand, "mug", "move")
+    assert (made, kept.variant, kept.verified) == ([30.0, 20.0], "oblique_deg = 30°", False)
+    assert kept.explanation.splitlines()[-1] == (
+        "variant: no other way of making 'side' holds either: oblique_deg = 20°: dropped")
+    again = assess.prefer_holding(kept, variants=[("oblique_deg = 25°", "refused (reach): x")])
+    assert again.explanation.splitlines()[-1] == (
+        "variant: no other way of making 'side' holds either: oblique_deg = 25°: refused "
+        "(reach): x")
