@@ -253,7 +253,7 @@ def test_the_gate_makes_the_files_other_obliquities_only_when_the_first_drops(mo
     assert "variant: oblique_deg = 20° (2 of the grasp's 2" in p.explanation
     assert p.explanation.splitlines()[-1] == (
         "variant: the grasp 'side' made with oblique_deg = 30° drops the object in MuJoCo "
-        "(worst drift 9.0 mm, 1.0° under '-y'); made with oblique_deg = 20° it holds")
+        "(under '-y': 9.0 mm, 1.0°); made with oblique_deg = 20° it holds")
     # every way drops: the first plan with its verdict and what was tried (a way that could
     # not be made is said so)
     made.clear()

@@ -299,12 +299,11 @@ def prefer_holding(plan, alternatives=(), variants=(), label: str = ""):
         v = verify(alt)
         made.append(f"{alt_label}: {_how(v)}")
         if v.verified:
-            w = first.physics.worst
+            w = next((r for r in first.physics.runs if not r.held), first.physics.worst)
             return replace(v, explanation=v.explanation + f"\nvariant: the grasp '{plan.grasp}'"
                            + (f" made with {label}" if label else " as first made")
-                           + f" drops the object in MuJoCo (worst drift {w.drift_mm:.1f} mm, "
-                           f"{w.drift_deg:.1f}° under '{w.name}'); made with {alt_label} it "
-                           "holds")
+                           + f" drops the object in MuJoCo (under '{w.name}': {w.drift_mm:.1f} "
+                           f"mm, {w.drift_deg:.1f}°); made with {alt_label} it holds")
     if made:
         first = replace(first, explanation=first.explanation + f"\nvariant: no other way of "
                         f"making '{plan.grasp}' holds either: " + "; ".join(made))

@@ -307,8 +307,8 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     if len(variants) > 1:
         steps.append(f"variant: {label} ({k + 1} of the grasp's {len(variants)}: "
                      + ", ".join(v[0] for v in variants)
-                     + ("; the others are made only if this one drops the object in MuJoCo)"
-                        if k == 0 else ")"))
+                     + ("; the physics gate makes the others only if this one drops the "
+                        "object in MuJoCo)" if k == 0 else ")"))
     hands = [hand]
     specs = [spec]
     if n_hands == 1 and hand.side == "left" and method.mirrors_site \
