@@ -172,11 +172,12 @@ def test_plans_hold_in_mujoco(planned, hl, hb, obj, task):
         from handsym import Hand
         from handsym.grasp import plan
 
-        way, _ = GATED[hl, obj, task]
+        way, first = GATED[hl, obj, task]
         p = plan(Hand(hl, hb), obj, task)
-        assert p.verified and p.variant == way, p.explanation
+        assert p.verified and p.variant == way == p.to_dict()["variant"], p.explanation
+        # made so because the first way dropped the object (measured: ``first``)
         assert p.explanation.splitlines()[-1].startswith(f"variant: the grasp '{p.grasp}' made "
-                                                         "with "), p.explanation
+                                                         "with "), (first, p.explanation)
         return
     r = simulate(cached_plan(planned, hl, hb, obj, task), verdict_only=True)
     assert r.held, str(r)

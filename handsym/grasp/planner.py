@@ -119,7 +119,7 @@ class Plan:
         return {
             "object": self.object, "task": self.task, "attributes": self.attributes,
             "grasp": self.grasp, "part": self.part, "action": self.action, "hands": self.hands,
-            "fingers": list(self.fingers), "reachable": self.reachable,
+            "fingers": list(self.fingers), "variant": self.variant, "reachable": self.reachable,
             "feasible": self.feasible, "reason": self.reason,
             "checks": [{"name": c.name, "value": None if c.value is None else round(c.value, 4),
                         "limit": c.limit, "unit": c.unit, "ok": c.ok, "where": c.where,
