@@ -345,7 +345,7 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
                         False, None, None, (), "\n".join(steps), (), None, None, stab,
                         checks=tuple(checks) + tuple(getattr(exc, "measured", ()) or ()),
                         feasible=False, reason=exc.reason, grasp_object=obj,
-                        hand=hand)
+                        hand=hand, variant=label if len(variants) > 1 else "")
         grasps.append(replace(hg, notes=hg.notes + (site,)))
         checks.extend(cs)
     for hg in grasps:  # two hands' identical notes are said once
@@ -361,7 +361,8 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
             return Plan(obj.name, task, attrs, g, part.name, str(action), n_hands, fingers,
                         False, None, None, (), "\n".join(steps), (), None, None, stab,
                         checks=tuple(checks), feasible=False, reason="opposition",
-                        grasp_object=obj, hand=hand)
+                        grasp_object=obj, hand=hand,
+                        variant=label if len(variants) > 1 else "")
 
     world_T_obj = np.eye(4)
     world_T_obj[:3, 3] = obj.initial_position
