@@ -242,6 +242,36 @@ def test_grasp_headline_carries_the_mechanics_verdict(capsys, tmp_path):
     assert head.startswith("joystick, task pull: PG on the stick") and ";" not in head, head
 
 
+def test_grasp_simulate_makes_the_files_next_obliquity_when_the_first_drops(capsys,
+                                                                           monkeypatch):
+    """``--simulate`` on a grasp whose file lists several ways (the mug's oblique_deg = [30,
+    20]): as plan() does, the next is made when the first drops the object (a stand-in physics
+    check: the 30° wrap drops, the 20° one holds; the real one at HL 215:
+    tests/test_grasp_holding.py, GATED)."""
+    from types import SimpleNamespace
+
+    from handsym.grasp import assess
+
+    class Rollout(SimpleNamespace):  # what the command reads of a physics.Rollout
+        def __str__(self):
+            return f"physics: {'held' if self.held else 'dropped'} (a stand-in)"
+
+        def to_dict(self):
+            return {"held": self.held}
+
+    def gate(p, **options):
+        run = SimpleNamespace(held=p.variant != "oblique_deg = 30°", drift_mm=9.0,
+                              drift_deg=1.0, name="-y")
+        return Rollout(held=run.held, runs=(run,), worst=run), ""
+
+    monkeypatch.setattr(assess, "gate", gate)
+    assert main(["grasp", "mug", "--task", "move", "--simulate"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].endswith("; held in MuJoCo"), out
+    assert "variant: the grasp 'side' made with oblique_deg = 30° drops the object in MuJoCo " \
+           "(under '-y': 9.0 mm, 1.0°); made with oblique_deg = 20° it holds" in out
+
+
 def test_grasp_says_which_figures_it_did_not_write(capsys, tmp_path, monkeypatch):
     """A figure asked for that cannot be drawn is named, never silently missing: the touch's
     physics check does not run (no rollout), a kept wrist out of reach (no plot, no physics),

@@ -43,7 +43,9 @@ def add_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--simulate", action="store_true",
                    help="check in MuJoCo that the grasp holds (task load and gravity along "
-                        "the hand's ±x, ±y, ±z)")
+                        "the hand's ±x, ±y, ±z); one that drops the object is made the other "
+                        "ways its file lists (a wrap's oblique_deg angles), as the planner's "
+                        "physics gate does, the first that holds shown")
     p.add_argument("--rollout", type=Path, default=None,
                    help="with --simulate: draw the keyframes of the worst run into this image")
     add_hand_arguments(p)
@@ -73,17 +75,24 @@ def run(args) -> int:
                 if path is not None:
                     print(f"no figure written to {path} ({opt}): there is no grasp to draw")
         return 1
-    if args.plot is not None and p.reachable:
-        from handsym.grasp.plotting import plot_plan
-
-        plot_plan(p, obj, hand, path=args.plot)
     mechanics = None
     if p.reachable:
         from handsym.grasp.assess import report, verify
 
         if args.simulate:
             p = verify(p, verdict_only=False)
+            if p.verified is False and p.variant:
+                # the grasp's other ways (a wrap's other obliquities): the planner's physics
+                # gate makes them in turn, as plan() does; its plan when one holds (every run
+                # went: the gate stops only at a drop)
+                gated = plan(hand, obj, args.task, place_wrist=not args.keep_wrist, **attrs)
+                if gated.verified:
+                    p = gated
         mechanics = report(p, rollout_figure=args.rollout)
+    if args.plot is not None and p.reachable:
+        from handsym.grasp.plotting import plot_plan
+
+        plot_plan(p, obj, hand, path=args.plot)
     if args.json:
         print(json.dumps(p.to_dict() | (mechanics[1] if mechanics else {}), indent=2))
         return 0 if p.reachable else 1
