@@ -25,7 +25,7 @@ structure-of-arrays kernels printed by the derivation (``generated/<module>_soa.
 whole hand's fingertips) gets them linked in, compiled as their own object with
 ``SOA_CFLAGS`` added; batches then run them (``$HANDSYM_SOA=0``: CasADi's code per point).
 ``$HANDSYM_NUM_THREADS`` caps the threads a batch uses (default: the cores this process may
-run on).
+run on); a value that is not a positive integer is a ``ValueError`` before any library is loaded.
 
 Nothing here is public API: :mod:`handsym.functions` chooses between this backend and CasADi's
 virtual machine and is what the rest of handsym calls.
@@ -422,8 +422,12 @@ _load_lock = threading.Lock()
 def load(module: str, progress=None) -> CompiledModule:
     """The compiled library of ``module``, compiling it first if the cache has none.
 
-    Raises :class:`CompileError` when there is no working compiler.
+    Raises :class:`CompileError` when there is no working compiler, and ``ValueError`` naming
+    ``$HANDSYM_NUM_THREADS`` when it is not a positive integer.
     """
+    # a bad thread count is the user's error, said first: read inside the loader it looked like
+    # a library that does not load, which was compiled again (seconds) and then left for the VM
+    num_threads()
     compiler = find_compiler()
     key = cache_key(module_source(module), compiler)
     return _load(module, key, compiler, cache_dir(), progress)

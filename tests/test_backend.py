@@ -231,6 +231,27 @@ def test_a_failing_compile_reports_the_compiler_output(fresh_cache, monkeypatch)
         _functions.evaluator("index_fingertip", "compiled")
 
 
+@pytest.mark.parametrize("value", ["abc", "0", "-1"])
+def test_a_bad_thread_count_is_its_error_before_any_compile(value, fresh_cache, monkeypatch):
+    """A bad ``$HANDSYM_NUM_THREADS`` is a ValueError naming it before the cache is read: it
+    was taken for a library that does not load (compiled again, then the VM with a warning)."""
+    from handsym.ik import compiled
+
+    def no_compile(*args, **kwargs):
+        raise AssertionError("compiled although the thread count is bad")
+
+    monkeypatch.setattr(backend, "_compile", no_compile)
+    monkeypatch.setattr(compiled, "_compile", no_compile)
+    monkeypatch.setenv("HANDSYM_NUM_THREADS", value)
+    said = f"HANDSYM_NUM_THREADS must be a positive integer, got '{value}'"
+    with pytest.raises(ValueError, match=said):
+        backend.load("fk")
+    with pytest.raises(ValueError, match=said):  # what Hand's calls take: no VM fallback
+        _functions.evaluator("thumb_fingertip", "auto")
+    with pytest.raises(ValueError, match=said):  # the compiled Newton loop of Hand.ik
+        compiled.kernel("index", False)
+
+
 def test_address_fallback_path_gives_the_same_numbers(monkeypatch):
     """Without the data-pointer shortcut (offset 0) arrays go through ``ctypes.data``."""
     lib = backend.load("fk")

@@ -309,6 +309,7 @@ def _compile(finger: str, coupled: bool, compiler, module: str, key: str,
 
 
 def _load(finger: str, coupled: bool) -> NewtonKernel:
+    _backend.num_threads()  # a bad $HANDSYM_NUM_THREADS first (see backend.load), no recompile
     compiler = _backend.find_compiler()
     module = f"ik_{finger}{'_coupled' if coupled else ''}"
     key = _key(finger, coupled, compiler)
