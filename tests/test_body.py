@@ -118,6 +118,23 @@ def test_plane_capsule_distance_is_analytic(hand):
     assert closest.distance == pytest.approx(min(d.distance for d in ds), abs=1e-12)
 
 
+def test_the_palm_is_measured_where_it_is_not_where_a_palm_near_it_was(hand):
+    """The palm's hull is cached by its vertices: a palm 1e-11 mm higher is measured 1e-11 mm
+    farther from the table below, not handed the hull of the palm measured before it (the
+    rounded key did that: the answer depended on what had been measured earlier)."""
+    q = hand.neutral_posture
+    table = collision.plane_collider((0.0, 0.0, -200.0), (0.0, 0.0, 1.0), name="table")
+
+    def palm(h):
+        return collision.hand_collider(h, q).distances(table, [("palm", "table")])[0].distance
+
+    before = palm(hand)
+    for dz in (1e-11, 3e-11):
+        T = np.eye(4)
+        T[2, 3] = dz
+        assert palm(hand.with_wrist_pose(T)) - before == pytest.approx(dz, abs=1e-13)
+
+
 def test_box_penetration_depth(hand):
     # a fingertip pressed 4 mm into a box face: the depth EPA gives is 4 mm
     c = hand.body(np.zeros(25)).capsule("middle_distal")

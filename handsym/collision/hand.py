@@ -40,7 +40,10 @@ def _hand_capsules(hand) -> tuple:
 
 
 def _palm_convex(vertices: np.ndarray):
-    key = np.round(vertices, 9).tobytes()
+    # keyed by the exact vertices: a rounded key handed a posture the hull of another one
+    # within 1e-9 mm, made by whichever came first (a result depending on what ran before)
+    V = np.ascontiguousarray(vertices, dtype=float)
+    key = (V.shape, V.tobytes())
     cv = _PALMS.get(key)
     if cv is None:
         pts = coal.StdVec_Vec3s()
