@@ -311,6 +311,50 @@ def test_accommodation_study_on_three_hands():
     assert sum(a.reasons.values()) == 3 - a.ok
 
 
+#: In a fresh interpreter: the key turned (the lateral pinch: the finger IK's least squares)
+#: and the bottle moved (the wrap) by one hand, then another hand's bottle and the first hand's
+#: joystick pulled (the caches of each model and of the objects' geometry, MuJoCo's runs), then
+#: the first two again in the other order; all a verdict is made of, floats exact (JSON).
+_HISTORY = """
+import json
+from handsym import Hand
+from handsym.grasp import load_object, plan
+
+def made(hl, hb, obj, task, verify=True):
+    p = plan(Hand(hl, hb), load_object(obj), task, strict=False, verify=verify)
+    return {"q": list(map(float, p.q)), "explanation": p.explanation,
+            "checks": [[c.name, c.value, c.ok] for c in p.checks],
+            "statics": [p.statics.verdict, p.statics.forces is not None
+                        and p.statics.forces.tolist()],
+            "physics": verify and [[r.name, r.held, r.drift_mm, r.drift_deg]
+                                   for r in p.physics.runs]}
+
+A = [(175.0, 80.0, "key", "turn"), (175.0, 80.0, "bottle", "move")]
+first = [made(*a) for a in A]
+made(205.0, 95.0, "bottle", "move", verify=False)
+made(175.0, 80.0, "joystick", "pull")
+print(json.dumps([first, [made(*a) for a in A[::-1]][::-1]]))
+"""
+
+
+@pytest.mark.slow  # a fresh interpreter and six plans, five with their physics: ~10 s CPU
+def test_a_plan_does_not_depend_on_what_was_planned_before_it():
+    """A population's verdicts come from one process planning hand after hand: plans made
+    first in a fresh process and the same plans made after others are identical (angles,
+    checks, statics, every physics run), so a hand's row does not depend on its worker."""
+    import json
+    import subprocess
+    import sys
+
+    run_ = subprocess.run([sys.executable, "-c", _HISTORY], capture_output=True, text=True)
+    assert run_.returncode == 0, run_.stderr[-3000:]
+    first, again = json.loads(run_.stdout.splitlines()[-1])
+    for what, a, b in zip(("key turned", "bottle moved"), first, again):
+        assert a["physics"] and a["checks"]  # a plan that reached the physics check
+        for key in a:
+            assert b[key] == a[key], (what, key)
+
+
 def test_reach_study():
     from handsym import Hand
 
