@@ -8,7 +8,7 @@ per posture ``mj_kinematics`` places the body, ``mj_collision`` of the capsules 
 that contain the pieces gives lower bounds of the pairs' distances in C, and
 ``mj_geomDistance`` measures only the pairs whose bound is below the best so far, nearest
 bound first, each capped at that best (:class:`_MuJoCoPath`); 20-30 times faster than coal's
-path below, 40-60 times with the loop between those calls compiled (``_nearest.c``, by
+path below, 40-100 times with the loop between those calls compiled (``_nearest.c``, by
 :mod:`handsym.collision.compiled`; its Python loop, the same answers to the bit, where no C
 compiler is). It equals the per-pair path to ~6e-5 mm, shape names included
 (``tests/test_collision_query.py``, the palm and the fixed metacarpals nearest too).
