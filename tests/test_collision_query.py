@@ -291,6 +291,23 @@ def test_the_loop_in_c_gives_the_python_loops_answers():
     assert palm > 0
 
 
+@pytest.mark.parametrize("loop", ["c", "python", "coal"])
+def test_a_non_finite_posture_is_refused(loop):
+    """A NaN or an infinite angle is an InputError naming q, by either loop and engine (MuJoCo
+    placed the body at NaN and named a fixed metacarpal nearest, 10.5 mm deep)."""
+    q = collision.HandObjectQuery(Hand(), load_object("mug"), np.eye(4),
+                                  engine="coal" if loop == "coal" else "mujoco")
+    if loop == "python":
+        q._mj._c = None
+    for bad in (np.nan, np.inf):
+        posture = Hand().neutral_posture.copy()
+        posture[7] = bad
+        for ask in (q.closest, q.distance):
+            with pytest.raises(InputError, match="q must be finite.*joint 7"):
+                ask(posture)
+    assert np.isfinite(q.distance(Hand().neutral_posture))
+
+
 def test_without_the_compiled_loop_the_python_loop_answers(monkeypatch):
     """``HANDSYM_FASTCALL=0`` (as with no compiler): no compiled loop, and the query's answers
     are still the per-pair path's."""

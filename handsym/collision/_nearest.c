@@ -209,6 +209,12 @@ static PyObject* hs_nearest(PyObject* self, PyObject* const* args, Py_ssize_t na
     return NULL;
   }
   const double* q = (const double*) view.buf;
+  for (int j = 0; j < s->nq; j++)
+    if (!isfinite(q[j])) {  /* MuJoCo would place the body at NaN and answer something */
+      PyBuffer_Release(&view);
+      PyErr_Format(s->error, "q must be finite; non-finite value at joint %d", j);
+      return NULL;
+    }
   mjModel* m = s->m; mjData* d = s->d;
   for (int j = 0; j < s->nq; j++) d->qpos[s->qadr[j]] = q[j];
   double key[HS_NPALM];

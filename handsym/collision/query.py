@@ -253,6 +253,9 @@ class HandObjectQuery:
         q = np.asarray(q, dtype=float)
         if q.shape != (len(JOINT_NAMES),):
             raise InputError(f"q must have shape ({len(JOINT_NAMES)},), got {q.shape}")
+        if not math.isfinite(q.sum()):
+            raise InputError(f"q must be finite; non-finite value at joint "
+                             f"{int(np.flatnonzero(~np.isfinite(q))[0])}")
         p0, p1 = self._segments(q)
         R = _Rotations(p1 - p0, self._length)
         mid = (p0 + p1) / 2
@@ -984,6 +987,9 @@ class _MuJoCoPath:
             best, best_k, *f = self._c_nearest(self._c, q, True)
             shape, piece = divmod(best_k, self._npieces)
             return self._answer(best, shape, self._parts[piece], f)
+        if not math.isfinite(q.sum()):  # MuJoCo would place the body at NaN and answer
+            raise InputError(f"q must be finite; non-finite value at joint "
+                             f"{int(np.flatnonzero(~np.isfinite(q))[0])}")
         m, d = self._m, self._d
         if self._q is not None:
             self._q[:] = q
