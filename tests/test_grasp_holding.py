@@ -267,3 +267,39 @@ def test_the_gate_makes_the_files_other_obliquities_only_when_the_first_drops(mo
     assert again.explanation.splitlines()[-1] == (
         "variant: no other way of making 'side' holds either: oblique_deg = 25°: refused "
         "(reach): x")
+
+
+def test_a_refused_first_obliquity_makes_the_next(monkeypatch):
+    """The mug's move (oblique_deg = [30, 20]) with the 30° wrap refused by its checks (a
+    stand-in refusal): the 20° wrap is made and returned, its explanation naming the refusal;
+    both refused, the plan is refused as the first was (strict) or says so (not strict)."""
+    from handsym import Hand
+    from handsym.grasp import plan, planner
+
+    made = []
+    find = planner.find_grasp
+
+    def refusing(angles):
+        def spy(hand, obj, spec, *args, **kwargs):
+            made.append(spec.options["oblique_deg"])
+            if made[-1] in angles:
+                raise GraspError("the index goes through the table by 3.0 mm", "support")
+            return find(hand, obj, spec, *args, **kwargs)
+        return spy
+
+    hand = Hand(190.0, 90.0)
+    monkeypatch.setattr(planner, "find_grasp", refusing({30.0}))
+    p = plan(hand, "mug", "move", verify=False)
+    assert (made, p.variant, p.reachable) == ([30.0, 20.0], "oblique_deg = 20°", True)
+    assert all(c.ok for c in p.checks)
+    assert p.explanation.splitlines()[-1] == (
+        "variant: the grasp 'side' made with oblique_deg = 30° is refused (support: the index "
+        "goes through the table by 3.0 mm); made with oblique_deg = 20° it passes the checks")
+    made.clear()
+    monkeypatch.setattr(planner, "find_grasp", refusing({30.0, 20.0}))
+    with pytest.raises(GraspError, match="through the table"):
+        plan(hand, "mug", "move", verify=False)
+    assert made == [30.0, 20.0]
+    refused = plan(hand, "mug", "move", verify=False, strict=False)
+    assert (refused.feasible, refused.reason, refused.variant) == (False, "support",
+                                                                   "oblique_deg = 30°")

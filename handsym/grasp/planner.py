@@ -300,7 +300,8 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
     use_heavy = heavy and spec.heavy_action is not None
     method = METHODS[spec.heavy_method if use_heavy and spec.heavy_method else spec.method]
     # the ways of making this grasp that its options list (a wrap's obliquities), in order:
-    # the first is planned; the physics gate makes the next only when it drops the object
+    # the first is planned; the next only when the checks refuse it (below) or the physics
+    # gate drops the object
     variants = method.variants(spec) if method.variants is not None else (("", spec),)
     k = _variant or 0
     label, spec = variants[k]
@@ -336,6 +337,18 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
                                    or _stability(obj, c, part, action).stays))
         except GraspError as exc:
             exc.reason = exc.reason or "geometry"  # every refusal has a countable reason
+            if _variant is None and len(variants) > 1:
+                # the file's other ways of making the grasp, in its order, before a refusal
+                for k2 in range(1, len(variants)):
+                    try:
+                        other = plan(hand, obj, task, place_wrist=place_wrist, strict=True,
+                                     verify=verify, _grasp=g, _variant=k2, **attributes)
+                    except GraspError:
+                        continue
+                    return replace(other, explanation=other.explanation + (
+                        f"\nvariant: the grasp '{g}' made with {label} is refused "
+                        f"({exc.reason}: {str(exc).splitlines()[0]}); made with "
+                        f"{variants[k2][0]} it passes the checks"))
             if strict:
                 raise
             steps.append(f"verdict: the {h.side} hand cannot make the grasp ({exc.reason}): "

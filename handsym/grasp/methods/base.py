@@ -23,8 +23,8 @@ class GraspMethod:
     planner does it; a method that mirrors its own direction, as the hook, leaves it False).
     ``variants(spec)``: the ways of making the grasp that the spec's options list, in the
     order to try them, as ``(label, spec)`` pairs each with one value (the wrap's obliquities);
-    the planner makes the first, and the next only when the physics check drops the object
-    (None: the spec as it is)."""
+    the planner makes the first, and the next only when the body checks refuse it or the
+    physics check drops the object (None: the spec as it is)."""
 
     name: str
     synthesize: Callable

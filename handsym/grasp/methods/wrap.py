@@ -44,7 +44,7 @@ OBLIQUE_MAX_DEG = 90.0
 #: what ``oblique_deg`` must be (the error messages')
 OBLIQUE_EXPECTED = (f"a number of degrees in [0, {OBLIQUE_MAX_DEG:g}) or a non-empty list of "
                     "them without repeats (tried in order: the first is planned, the next only "
-                    "when the physics check drops the object)")
+                    "when the checks refuse it or the physics check drops the object)")
 
 
 def obliquities(value) -> tuple[float, ...]:
