@@ -515,3 +515,23 @@ def test_grasp_outcome_reads_checks_statics_and_physics(monkeypatch):
     monkeypatch.setattr("handsym.grasp.plan", fake(FakePlan(feasible=False)))
     grasp_outcome(Hand(), None, "drink")
     assert seen["gated"] == gated  # no physics for a grasp that already failed statics
+
+    # a drop whose grasp lists other ways (a wrap's obliquities): the planner's own gate's
+    # verdict (plan() with verify), as plan() and `handsym grasp --simulate` give it
+    first, second = FakePlan(verified=False), FakePlan(verified=True)
+    first.variant = "oblique_deg = 30°"
+    asked = []
+
+    def planner(hand, obj, task, *, place_wrist=True, verify=True, **a):
+        asked.append(verify)
+        return second if verify else first
+
+    monkeypatch.setattr("handsym.grasp.plan", planner)
+    assert grasp_outcome(Hand(), None, "move") == (True, "")
+    assert asked == [False, True]
+    second.verified = False
+    assert grasp_outcome(Hand(), None, "move")[1].startswith("drops the object")
+    first.variant = ""  # no other way: the first verdict stands, no second plan
+    asked.clear()
+    assert grasp_outcome(Hand(), None, "move")[1].startswith("drops the object")
+    assert asked == [False]
