@@ -137,6 +137,9 @@ def draw_scene(ax, obj, hands, view: str = "oblique", offset=None, contacts=()):
     lo, hi = tris.reshape(-1, 3).min(0), tris.reshape(-1, 3).max(0)
     square = _support_square(obj, off, 0.45 * float(np.max(hi - lo)))
     if square is not None:
+        # kept inside the axes' cube (mplot3d clips nothing: it spilled past the top view)
+        centre, half = (lo + hi) / 2, float(np.max(hi - lo)) / 2 * 1.05
+        square = np.clip(square, centre - half, centre + half)
         ax.add_collection3d(Poly3DCollection([square], facecolors=[(0.55, 0.45, 0.35, 0.18)],
                                              edgecolors=[(0.4, 0.3, 0.2, 0.5)], zorder=0))
     for target, achieved in contacts:
@@ -157,6 +160,9 @@ def _camera(ax, view, camera):
     ax.view_init(elev=camera[0], azim=camera[1])
     if view in _ALONG:
         ax.set_proj_type("ortho")
+    else:  # a perspective's box shrunk a little: its tick labels stay inside the panel (at
+        # full size the horizontal axis's label lay on the title of the panel below)
+        ax.set_box_aspect((1, 1, 1), zoom=0.86)
     for name in "xyz":
         axis = getattr(ax, f"{name}axis")
         if _ALONG.get(view) == name:
