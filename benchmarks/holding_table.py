@@ -24,6 +24,7 @@ from _timing import hand_size
 from handsym import Hand
 from handsym.grasp import GraspError, assess, load_library, plan
 from handsym.grasp.physics import simulate
+from handsym.grasp.planner import gate_again
 
 SIZES = ((165.0, 75.0), (190.0, 90.0), (215.0, 100.0))
 
@@ -49,12 +50,11 @@ def rows(objects=None, sizes=SIZES):
                 touch = assess.touches(p)
                 r = None if touch else simulate(p)
                 gated = ""
-                if r is not None and not r.held and p.variant:
-                    g = plan(hand, obj, task)  # the planner's own answer: its physics gate
-                    if g.verified:  # held: every run went (the gate stops only at a drop)
-                        gated = g.variant if g.grasp == p.grasp else f"grasp '{g.grasp}'"
-                        p, r = g, g.physics
-                        q, s = assess.quality(p), assess.statics(p)
+                g = gate_again(p, hand, obj, task) if r is not None and not r.held else None
+                if g is not None:  # held: every run went (the gate stops only at a drop)
+                    gated = g.variant if g.grasp == p.grasp else f"grasp '{g.grasp}'"
+                    p, r = g, g.physics
+                    q, s = assess.quality(p), assess.statics(p)
                 t2 = time.process_time()
                 if touch:  # a touch holds nothing: no physics check (assess.TOUCH)
                     yield dict(hand=f"{hl:g}/{hb:g}", object=name, task=task, action=p.action,

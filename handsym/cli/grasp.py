@@ -53,6 +53,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from handsym.grasp import GraspError, plan
+    from handsym.grasp.planner import gate_again
 
     if args.rollout is not None and not args.simulate:
         raise ValueError("--rollout draws the physics check: give --simulate too")
@@ -81,13 +82,9 @@ def run(args) -> int:
 
         if args.simulate:
             p = verify(p, verdict_only=False)
-            if p.verified is False and p.variant:
-                # the grasp's other ways (a wrap's other obliquities): the planner's physics
-                # gate makes them in turn, as plan() does; its plan when one holds (every run
-                # went: the gate stops only at a drop)
-                gated = plan(hand, obj, args.task, place_wrist=not args.keep_wrist, **attrs)
-                if gated.verified:
-                    p = gated
+            if p.verified is False:  # the grasp's other ways, as plan()'s gate makes them
+                p = gate_again(p, hand, obj, args.task, place_wrist=not args.keep_wrist,
+                               **attrs) or p
         mechanics = report(p, rollout_figure=args.rollout)
     if args.plot is not None and p.reachable:
         from handsym.grasp.plotting import plot_plan

@@ -30,7 +30,7 @@ from handsym.grasp.synthesis import Contact, GraspError, HandGrasp
 from handsym.hand import Hand
 from handsym.model import FINGER_NAMES
 
-__all__ = ["Plan", "other_hand", "OPPOSITION", "plan"]
+__all__ = ["Plan", "other_hand", "OPPOSITION", "plan", "gate_again"]
 
 
 @dataclass(frozen=True)
@@ -460,6 +460,20 @@ def plan(hand: Hand, obj, task: str, *, place_wrist: bool = True, strict: bool =
                                      variants=other_variants if _variant is None else (),
                                      label=label)
     return result
+
+
+def gate_again(p: Plan, hand: Hand, obj, task: str, *, place_wrist: bool = True,
+               **attributes) -> Plan | None:
+    """For a plan ``p`` made with ``verify=False`` whose physics check the caller ran and saw
+    drop the object: when ``p``'s grasp lists other ways of making it (``Plan.variant``: a
+    wrap's obliquities), the planner's own gated plan, ``plan(..., verify=True)`` (the other
+    ways in the file's order, then the object's other grasps), if it holds; else None. What
+    ``handsym grasp --simulate``, the population's verdict and the holding table do with a
+    drop, so that they agree with ``plan()``. (The gate plans ``p``'s own way again first.)"""
+    if not p.variant:
+        return None
+    gated = plan(hand, obj, task, place_wrist=place_wrist, **attributes)
+    return gated if gated.verified else None
 
 
 def _reachable(hand: Hand, finger, point_wrist) -> tuple[bool, float]:

@@ -73,9 +73,10 @@ def grasp_outcome(hand: Hand, obj: GraspObject, task: str, *, physics: bool = Tr
     plan's ``checks`` (the grasp-body verdicts, where the planner provides them), infeasible
     ``statics`` (the contacts cannot hold the task's load within the fingers' strength) and,
     with ``physics`` and where the planner has the physics check (``plan(..., verify=True)``),
-    a grasp that drops the object in simulation, after the planner's gate made the grasp's
-    other ways (``Plan.variant``: a wrap's obliquities) where it lists them (not the object's
-    other grasps: the decision's grasp is what a population counts).
+    a grasp that drops the object in simulation. A drop whose grasp lists other ways of
+    making it (``Plan.variant``: a wrap's obliquities) is judged by the planner's own gate,
+    ``plan(..., verify=True)`` (those ways, then the object's other grasps), as
+    :func:`handsym.grasp.planner.gate_again` does for the command line; other drops stand.
     """
     from handsym.grasp import GraspError, plan
 
@@ -101,8 +102,8 @@ def grasp_outcome(hand: Hand, obj: GraspObject, task: str, *, physics: bool = Tr
     if physics and has_gate:
         p = _physics_gate(p)
         if p.verified is False and getattr(p, "variant", ""):
-            # the grasp's other ways (a wrap's other obliquities): the planner's own gate
-            # makes them in turn, as plan() and `handsym grasp --simulate` do; its verdict
+            # the grasp's other ways (a wrap's other obliquities): the planner's own gate's
+            # verdict (planner.gate_again's, through the plan() this module was given)
             p = plan(hand, obj, task, **{**kwargs, "verify": True})
     if physics and getattr(p, "verified", None) is False:
         detail = getattr(p.physics, "verdict", None) or _physics_line(p.explanation)

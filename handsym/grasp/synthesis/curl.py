@@ -162,8 +162,7 @@ def thumb_onto(hand: Hand, obj, part, q, T, prefer, within_deg: float = 60.0
     P, N = part.shape.point(U, V).reshape(-1, 3), N.reshape(-1, 3)
     tip = T[:3, :3] @ hand.fingertip("thumb", q) + T[:3, 3]
     # points without a normal (eq. 5.1: a mesh's X(u, v) where rays miss it) are no targets
-    keep = regular.ravel() & (np.where(regular.ravel(), N @ prefer, -np.inf)
-                              > np.cos(np.radians(within_deg)))
+    keep = np.where(regular.ravel(), N @ prefer, -np.inf) > np.cos(np.radians(within_deg))
     P, N = P[keep], N[keep]
     if not len(P):
         return None
